@@ -384,6 +384,7 @@ def _build(d: Mapping, name: str) -> Scene:
         raise _err("system.dimension", dim, "allowed values: 2 (disks) or 3 (spheres)")
     if dim not in (2, 3):
         raise _err("system.dimension", dim, "allowed values: 2 (disks) or 3 (spheres)")
+    dim = int(dim)
     tau_c = _number(system, "collision_time", "system.collision_time", lo=0.0, required=False)
 
     raw_species = d.get("species")
