@@ -240,7 +240,8 @@ class Scene:
         "tau_b" (sets rate = 1/value), "bath.temperature", "bath.recipe", "bath.noise",
         "system.dimension", "system.collision_time" (alias "collision_time"),
         "species[i].mass|diameter|density|name" (i zero-based, or a species name),
-        "mass_ratio" (sets m_1 = value * m_2), "diameter_ratio" (s_1 = value * s_2),
+        "mass_ratio" (sets m_2 = m_1 / value, keeping m_1 as in the paper's DSMC),
+        "diameter_ratio" (s_2 = s_1 / value),
         "grid.<key>", "dsmc.<key>", "name".  With a collision_time the densities are
         rescaled again after the change (concentrations kept).
         """
@@ -527,7 +528,7 @@ def _set_path(d: dict, path: str, value, scene: Scene) -> None:
             raise SceneError(f"{path}: needs at least 2 species")
         v = _check_number(value, path, lo=0.0)
         key = "mass" if path == "mass_ratio" else "diameter"
-        d["species"][0][key] = v * d["species"][1][key]
+        d["species"][1][key] = d["species"][0][key] / v
         return
     mt = _SPECIES_PATH.match(path)
     if mt:
