@@ -245,8 +245,14 @@ class Scene:
         "grid.<key>", "dsmc.<key>", "name".  With a collision_time the densities are
         rescaled again after the change (concentrations kept).
         """
+        return self.with_fields({path: value})
+
+    def with_fields(self, changes: Mapping) -> "Scene":
+        """A copy with several fields changed at once (paths as in :meth:`with_field`), validated
+        once at the end (e.g. ``{"bath.recipe": "white_noise", "bath.noise": [1, 1]}``)."""
         d = copy.deepcopy(self.to_dict())
-        _set_path(d, path, value, self)
+        for path, value in changes.items():
+            _set_path(d, path, value, self)
         return _build(d, d.get("name", self.name))
 
 
