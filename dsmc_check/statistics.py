@@ -1,0 +1,98 @@
+"""Time-series statistics of a DSMC run: autocorrelation time, equilibration, batch means.
+
+* Integrated autocorrelation time ``tau_int = 1/2 + sum_{k>=1} rho(k)``, summed up to Sokal's
+  automatic window ``W`` (smallest W with ``W >= c tau_int(W)``, c = 5); A. D. Sokal, "Monte Carlo
+  methods in statistical mechanics" (Cargese lectures, 1996), section 3.  In units of samples.
+* Equilibration by MSER-5 (White, Simulation 69, 323 (1997); Franklin & White 2008): the
+  truncation point ``k`` minimising ``var(x[k:]) / (M - k)^2`` over batch means of 5 samples,
+  searched over the first half of the series.  A minimum at the edge of the search range means
+  the series did not equilibrate within the run.
+* Batch means: the standard error of ``f(<x>)`` from ``n_b`` non-overlapping batches of length
+  ``b``: ``stderr = std_b(f(batch means)) / sqrt(n_b)``, with ``b`` about 10 ``tau_int``.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["integrated_autocorrelation_time", "mser_truncation", "choose_batches",
+           "batch_values"]
+
+
+def integrated_autocorrelation_time(x, c: float = 5.0) -> float:
+    """Integrated autocorrelation time of the series ``x`` (samples), Sokal's windowing.
+
+    ``tau_int = 1/2 + sum_{k=1}^{W} rho(k)``; ``tau_int = 0.5`` for uncorrelated samples.
+    Returns nan for fewer than 4 samples and 0.5 for a constant series.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    n = x.size
+    if n < 4:
+        return math.nan
+    y = x - x.mean()
+    var = float(np.dot(y, y)) / n
+    if var <= 0.0:
+        return 0.5
+    nfft = 1 << (2 * n - 1).bit_length()
+    fy = np.fft.rfft(y, nfft)
+    acov = np.fft.irfft(fy * np.conj(fy), nfft)[:n] / n
+    rho = acov / acov[0]
+    tau = 0.5
+    for w in range(1, n):
+        tau += rho[w]
+        if w >= c * tau:
+            break
+    return float(max(tau, 0.5))
+
+
+def mser_truncation(x, batch: int = 5) -> tuple[int, bool]:
+    """MSER-``batch`` truncation index (in samples) and whether the series equilibrated.
+
+    Minimises ``sum_{k>=j} (y_k - ybar_j)^2 / (m - j)^2`` over batch means ``y`` of ``batch``
+    samples, for ``j`` in the first half of the batches.  ``equilibrated`` is False when the
+    minimum lies at the end of that range (the transient fills at least half of the run).
+    """
+    x = np.asarray(x, dtype=np.float64)
+    m = x.size // batch
+    if m < 4:
+        return 0, x.size >= 2
+    y = x[: m * batch].reshape(m, batch).mean(axis=1)
+    # suffix sums for var of y[j:]
+    s1 = np.cumsum(y[::-1])[::-1]
+    s2 = np.cumsum((y * y)[::-1])[::-1]
+    cnt = np.arange(m, 0, -1, dtype=np.float64)
+    sse = s2 - s1 * s1 / cnt
+    jmax = m // 2
+    stat = sse[: jmax + 1] / cnt[: jmax + 1] ** 2
+    j = int(np.argmin(stat))
+    return j * batch, j < jmax
+
+
+def choose_batches(n: int, tau: float, factor: float = 10.0, min_batches: int = 16):
+    """Batch length ``b ~ factor * tau_int`` (samples) and number of batches for ``n`` samples.
+
+    If fewer than ``min_batches`` batches of that length fit, ``b = n // min_batches`` is used and
+    ``adequate`` is False (the batches are then shorter than advised and the error bar may be
+    too small).  Returns ``(b, n_batches, adequate)``.
+    """
+    if n < 2:
+        return max(n, 1), min(n, 1), False
+    if not np.isfinite(tau):
+        tau = 0.5
+    b = max(1, int(math.ceil(factor * tau)))
+    nb = n // b
+    adequate = nb >= min_batches
+    if not adequate:
+        nb = min(n, min_batches)
+        b = max(1, n // nb)
+        nb = n // b
+    return b, nb, adequate
+
+
+def batch_values(series: np.ndarray, b: int, nb: int) -> np.ndarray:
+    """Means of ``nb`` consecutive batches of length ``b`` taken from the END of ``series``
+    along axis 0 (so the dropped remainder is at the start, next to the transient)."""
+    series = np.asarray(series)
+    use = series[series.shape[0] - b * nb:]
+    return use.reshape((nb, b) + series.shape[1:]).mean(axis=1)
