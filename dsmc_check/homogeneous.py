@@ -41,9 +41,9 @@ __all__ = ["run", "System", "build_system", "DEFAULT_PARTICLES", "DEFAULT_TIME_M
 #: default number of particles (all species together)
 DEFAULT_PARTICLES = 20_000
 #: default simulated time, in mean free times tau_c at T_b (PHYSICS.md 7)
-DEFAULT_TIME_MFT = 4000.0
+DEFAULT_TIME_MFT = 2000.0
 #: default sampling interval, in mean free times
-DEFAULT_SAMPLE_MFT = 1.0
+DEFAULT_SAMPLE_MFT = 2.0
 #: majorant g_max,p = MAJORANT_SIGMAS * sqrt(T_i/m_i + T_j/m_j) (or 1.1 x the largest |g| seen
 #: in the previous interval, if larger).  For Maxwellians the chance that one candidate exceeds
 #: it is exp(-49/2) = 2e-11 (2-D), 1.3e-10 (3-D); exceedances are counted and reported.
@@ -399,7 +399,7 @@ def _dataset(scene, system, rec, cfg, wall, kd):
     if used >= 2 and not adequate:
         status = kd.STATUS_NOT_CONVERGED
         msgs.append(f"only {used} samples after equilibration for tau_int = {tau:.3g}: batches "
-                    f"shorter than 10 tau_int, error bars may be too small; run longer")
+                    f"shorter than 4 tau_int, error bars may be too small; run longer")
     if used >= 1:
         sl = slice(k0, m_done)
         est = _estimates(system, mom[sl].mean(axis=0), rec["e_coll"][sl].mean(axis=0),

@@ -53,7 +53,9 @@ def ou_advance(vel, tlast, a, t, beta, var, diff, mass, z, pos):
     d = vel.shape[1]
     if beta > 0.0:
         e = math.exp(-beta * dt)
-        sd = math.sqrt(-var * math.expm1(-2.0 * beta * dt))
+        # 1 - e^2 directly: for beta dt ~ 1e-3 the relative rounding error is ~1e-13, and
+        # for beta dt -> 0 the absolute error of the (vanishing) noise amplitude is ~1e-8 var
+        sd = math.sqrt(var * max(0.0, 1.0 - e * e))
     elif diff > 0.0:
         e = 1.0
         sd = math.sqrt(2.0 * diff * dt)

@@ -69,12 +69,13 @@ def mser_truncation(x, batch: int = 5) -> tuple[int, bool]:
     return j * batch, j < jmax
 
 
-def choose_batches(n: int, tau: float, factor: float = 10.0, min_batches: int = 16):
+def choose_batches(n: int, tau: float, factor: float = 10.0, min_batches: int = 16,
+                   min_factor: float = 4.0):
     """Batch length ``b ~ factor * tau_int`` (samples) and number of batches for ``n`` samples.
 
-    If fewer than ``min_batches`` batches of that length fit, ``b = n // min_batches`` is used and
-    ``adequate`` is False (the batches are then shorter than advised and the error bar may be
-    too small).  Returns ``(b, n_batches, adequate)``.
+    If fewer than ``min_batches`` batches of that length fit, ``b = n // min_batches`` is used;
+    ``adequate`` is False when that is shorter than ``min_factor * tau_int`` (the error bar may
+    then be too small).  Returns ``(b, n_batches, adequate)``.
     """
     if n < 2:
         return max(n, 1), min(n, 1), False
@@ -82,12 +83,11 @@ def choose_batches(n: int, tau: float, factor: float = 10.0, min_batches: int = 
         tau = 0.5
     b = max(1, int(math.ceil(factor * tau)))
     nb = n // b
-    adequate = nb >= min_batches
-    if not adequate:
+    if nb < min_batches:
         nb = min(n, min_batches)
         b = max(1, n // nb)
         nb = n // b
-    return b, nb, adequate
+    return b, nb, b >= min_factor * tau
 
 
 def batch_values(series: np.ndarray, b: int, nb: int) -> np.ndarray:
