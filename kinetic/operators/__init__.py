@@ -1,0 +1,1 @@
+"""Discrete operators of the kinetic equation: collisions and the Fokker-Planck bath."""

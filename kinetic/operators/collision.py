@@ -1,0 +1,141 @@
+"""Discrete Boltzmann collision operator of a mixture on per-species radial grids.
+
+For every ordered species pair (i, j) the scene needs,
+
+    J_ij(v_a) = rho_ij G_ij(v_a) - nu_ij(v_a) f_i(v_a),
+    nu_ij(v)  = sigma_ij^(d-1) int dw f_j(w) int ds Theta(s.g)(s.g)          (loss frequency),
+
+with the gain G_ij of ``kernels.collision.gain_pair`` (strong form, restituting velocities, log-f
+interpolation) and the loss evaluated on exactly the same quadrature samples, so that for
+elastic collisions and Maxwellians at a common temperature gain and loss cancel sample by sample
+(the elastic Maxwellian is an exact discrete fixed point). The scalar
+
+    rho_ij = sum_a V_a nu_ij(v_a) f_i(v_a) / sum_a V_a G_ij(v_a)
+
+(equal to 1 up to the quadrature error) makes every pair conserve the number of particles of
+species i exactly: sum_a V_a J_ij(v_a) = 0 to round-off.
+
+Only the pairs a scene has are built: one species -> no cross term. The operator returns the
+Jacobian with respect to u = log f, which the Newton phase of the steady solver uses.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..grid.radial import RadialGrid
+from ..kernels.collision import gain_pair, interp_log, stencil
+from .quadrature import AngleRule, ImpactRule, PartnerRule
+
+
+@dataclass(frozen=True)
+class Resolution:
+    """Quadrature sizes of the collision integral."""
+
+    partner: int = 4        # partner-speed Gauss-Legendre points per panel of one thermal speed
+    partner_range: float = 7.0   # partner speeds up to this many thermal speeds
+    angles: int = 24        # relative-angle points (lattice in 2D, Gauss-Legendre in mu in 3D)
+    impact: int = 4         # Gauss-Legendre points per impact piece (2 pieces, 2 sides in 2D)
+    azimuths: int = 8       # impact azimuths (3D only)
+
+
+def _stencil_matrix(u: np.ndarray, h: float, speeds: np.ndarray) -> np.ndarray:
+    """Dense matrix L with (log f)(speeds) = L @ u + offset, for Jacobians."""
+    L = np.zeros((speeds.size, u.size))
+    idx = np.empty(4, np.int64)
+    w = np.empty(4)
+    for p, s in enumerate(speeds):
+        stencil(u, s / h - 0.5, idx, w)
+        for k in range(4):
+            L[p, idx[k]] += w[k]
+    return L
+
+
+class _Pair:
+    """Precomputed quadrature of one ordered pair (i, j)."""
+
+    def __init__(self, i, j, scene, grids, res: Resolution, shift: float):
+        d = scene.dimension
+        alpha = float(scene.restitution[i, j])
+        mi, mj = scene.masses[i], scene.masses[j]
+        mu_ji = mj / (mi + mj)
+        mu_ij = mi / (mi + mj)
+        self.i, self.j = i, j
+        self.ki = (1.0 + 1.0 / alpha) * mu_ji
+        self.kj = (1.0 + 1.0 / alpha) * mu_ij
+        sig = float(scene.sigma[i, j]) ** (d - 1)
+        self.coef = sig / alpha ** 2
+        self.partner = PartnerRule.panels(d, grids[j].thermal_speed,
+                                          min(res.partner_range, grids[j].c_max), res.partner,
+                                          split=grids[i].nodes)
+        self.angle = AngleRule.build(d, res.angles, shift=shift)
+        self.impact = ImpactRule.build(d, res.impact, max(self.ki, self.kj),
+                                       azimuths=res.azimuths, shift=shift)
+        v = grids[i].nodes
+        w = self.partner.w
+        g = np.sqrt(np.maximum(v[:, None, None] ** 2 + w[:, :, None] ** 2
+                               - 2.0 * v[:, None, None] * w[:, :, None]
+                               * self.angle.cos[None, None, :], 0.0))
+        # K[a, q]: loss frequency kernel, nu_ij(v_a) = sum_q K[a, q] W[a, q] f_j(w[a, q])
+        self.K = sig * (g * self.angle.W[None, None, :]).sum(-1) * self.impact.W.sum()
+
+
+class CollisionOperator:
+    """All pair terms of sum_j J_ij for a scene on given grids (``grids[i]`` per species)."""
+
+    def __init__(self, scene, grids, res: Resolution = Resolution(), shift: float = 0.5):
+        self.scene = scene
+        self.grids = list(grids)
+        self.res = res
+        S = scene.n_species
+        self.pairs = [_Pair(i, j, scene, self.grids, res, shift) for i in range(S) for j in range(S)]
+        self.calls = 0
+
+    def partner_log_f(self, u, pair):
+        j = pair.j
+        out = np.empty(pair.partner.w.size)
+        interp_log(u[j], self.grids[j].h, pair.partner.w.ravel(), out)
+        return out.reshape(pair.partner.w.shape)
+
+    def evaluate(self, u, jac: bool = False):
+        """Collision terms for log-densities ``u`` (list of nodal arrays).
+
+        Returns ``Q`` (list, sum_j J_ij at the nodes of species i), ``nu`` (list, total loss
+        frequency), and when ``jac`` the block Jacobian ``J[i][k] = dQ_i / du_k`` (dense).
+        """
+        self.calls += 1
+        S = len(u)
+        f = [np.exp(ui) for ui in u]
+        Q = [np.zeros_like(ui) for ui in u]
+        nu = [np.zeros_like(ui) for ui in u]
+        J = [[np.zeros((u[i].size, u[k].size)) for k in range(S)] for i in range(S)] if jac else None
+        for p in self.pairs:
+            i, j = p.i, p.j
+            gi, gj = self.grids[i], self.grids[j]
+            ui, uj = np.ascontiguousarray(u[i]), np.ascontiguousarray(u[j])
+            Fj = np.exp(self.partner_log_f(u, p))
+            nu_ij = (p.K * p.partner.W * Fj).sum(1)
+            G = np.zeros(ui.size)
+            dGi = np.zeros((ui.size, ui.size)) if jac else np.zeros((1, 1))
+            dGj = np.zeros((ui.size, uj.size)) if jac else np.zeros((1, 1))
+            gain_pair(ui, gi.h, uj, gj.h, gi.nodes, p.partner.w, p.partner.W,
+                      p.angle.cos, p.angle.sin, p.angle.W,
+                      p.impact.sx, p.impact.sy, p.impact.sz, p.impact.W,
+                      p.ki, p.kj, p.coef, jac, G, dGi, dGj)
+            V = gi.volumes
+            loss = nu_ij * f[i]
+            Lm = V @ loss
+            Gm = V @ G
+            rho = Lm / Gm
+            Q[i] += rho * G - loss
+            nu[i] += nu_ij
+            if jac:
+                Lj = _stencil_matrix(uj, gj.h, p.partner.w.ravel()).reshape(
+                    p.partner.w.shape + (uj.size,))
+                dnu_duj = np.einsum("aq,aqk->ak", p.K * p.partner.W * Fj, Lj)
+                dLm_dui = V * loss
+                dLm_duj = (V * f[i]) @ dnu_duj
+                drho_dui = (dLm_dui - rho * (V @ dGi)) / Gm
+                drho_duj = (dLm_duj - rho * (V @ dGj)) / Gm
+                J[i][i] += rho * dGi + np.outer(G, drho_dui) - np.diag(loss)
+                J[i][j] += rho * dGj + np.outer(G, drho_duj) - f[i][:, None] * dnu_duj
+        return Q, nu, J

@@ -1,0 +1,355 @@
+"""Grid solver front door: steady state of the driven homogeneous Boltzmann mixture.
+
+    solve(scene, preset="standard") -> xarray.Dataset (shared schema, method "grid")
+
+Pipeline (each stage a plain function):
+1. Maxwellian closure (milliseconds) -> scale temperatures theta_i for the grids.
+2. Sizing pass on a coarse grid: steady state, then every species' grid is rescaled to its
+   computed T_i and extended to the speed where f/f(0) reaches the tail depth.
+3. Final solves on N and 2N points per species (preset), each started from the previous solution;
+   scalars are Richardson-extrapolated (the discretisation error is second order in the grid
+   step), and the size of the extrapolation's correction is the reported ``*_error``.
+4. Optional extra randomisations of the angular lattice on the coarse final grid: their spread
+   is the quadrature part of the error (``*_stderr``).
+5. Diagnostics of the finest grid: f, tails, pdfs, and the exact steady-state identities of
+   PHYSICS.md section 9 evaluated by an independent weak-form quadrature.
+"""
+from __future__ import annotations
+
+import json
+import sys
+import time
+from dataclasses import asdict, dataclass, replace
+
+import numpy as np
+
+from . import diagnostics as dg
+from .closure import closure_temperatures
+from .dataset import (STATUS_FAILED, STATUS_NOT_CONVERGED, STATUS_OK, TAIL_C,
+                      add_reduced_speed_coords, new_dataset, set_status, set_var, write_dataset)
+from .grid.radial import RadialGrid
+from .operators.collision import CollisionOperator, Resolution
+from .operators.fokker_planck import fokker_planck_matrix
+from .plan import make_plan
+from .steady import SteadySolver
+
+
+class SolverError(ValueError):
+    """The grid solver cannot treat this scene (the message says why and what to do)."""
+
+
+@dataclass(frozen=True)
+class Preset:
+    """Accuracy preset: grid sizes of the final solves, quadrature sizes, tolerance."""
+
+    points: tuple = (48, 96)
+    resolution: Resolution = Resolution()
+    tol: float = 1e-10
+    sizing_points: int = 32
+    randomisations: int = 0
+    tail_depth: float = 1e-22
+
+
+PRESETS = {
+    "draft": Preset(points=(32,), resolution=Resolution(3, 7.0, 12, 4, 6), tol=1e-9,
+                    sizing_points=24),
+    "standard": Preset(points=(48, 96), resolution=Resolution(4, 7.0, 16, 5, 8), tol=1e-10),
+    "fine": Preset(points=(96, 192), resolution=Resolution(6, 7.0, 24, 6, 10), tol=1e-11,
+                   sizing_points=48),
+}
+
+
+def _preset(name, overrides) -> Preset:
+    if isinstance(name, Preset):
+        p = name
+    else:
+        if name not in PRESETS:
+            raise SolverError(f"preset = {name!r}: allowed are {', '.join(PRESETS)}")
+        p = PRESETS[name]
+    res_keys = {k: overrides.pop(k) for k in list(overrides) if k in Resolution.__dataclass_fields__}
+    if res_keys:
+        p = replace(p, resolution=replace(p.resolution, **res_keys))
+    if "points" in overrides and overrides["points"] is not None:
+        pts = overrides.pop("points")
+        pts = (int(pts),) if np.isscalar(pts) else tuple(int(x) for x in pts)
+        if any(x < 12 for x in pts):
+            raise SolverError(f"points = {pts}: each grid needs at least 12 points")
+        p = replace(p, points=pts)
+    overrides.pop("points", None)
+    for k in list(overrides):
+        if k in Preset.__dataclass_fields__ and overrides[k] is not None:
+            p = replace(p, **{k: overrides.pop(k)})
+    if overrides:
+        raise SolverError(f"unknown solver option(s): {', '.join(overrides)}")
+    return p
+
+
+def _build(scene, theta, c_max, points, res, shift=0.5):
+    S = scene.n_species
+    grids = [RadialGrid(scene.dimension, points, float(np.sqrt(2 * theta[i] / scene.masses[i])),
+                        float(c_max[i])) for i in range(S)]
+    op = CollisionOperator(scene, grids, res, shift=shift)
+    fp = [fokker_planck_matrix(g, scene.friction[i], scene.diffusion[i]) for i, g in enumerate(grids)]
+    return grids, op, fp
+
+
+def _transfer(old_grids, u_old, new_grids):
+    return [og.log_f(uo, ng.nodes) for og, uo, ng in zip(old_grids, u_old, new_grids)]
+
+
+@dataclass
+class GridSolution:
+    grids: list
+    u: list
+    result: object
+    moments: list
+
+
+def _solve_on(scene, grids, op, fp, u0, tol, progress=None):
+    solver = SteadySolver(op, fp, grids, scene.densities, progress=progress)
+    r = solver.solve(u0, tol=tol)
+    mom = [dg.moments(g, ui, m) for g, ui, m in zip(grids, r.u, scene.masses)]
+    return GridSolution(grids, r.u, r, mom)
+
+
+def _scalars(scene, sol: GridSolution) -> dict:
+    T = np.array([m.temperature for m in sol.moments])
+    out = {"temperature": T, "a2": np.array([m.a2 for m in sol.moments]),
+           "a3": np.array([m.a3 for m in sol.moments])}
+    if scene.n_species >= 2:
+        out["temperature_ratio"] = np.array(T[0] / T[1])
+    return out
+
+
+def check_scene(scene) -> None:
+    """Raise SolverError for scenes the grid solver does not treat."""
+    if scene.bath.recipe == "none":
+        raise SolverError("bath.recipe = 'none': the grid solver computes driven steady states; "
+                          "a freely cooling scene has none (use dsmc-check for the cooling state)")
+    if np.any(scene.diffusion <= 0):
+        raise SolverError("bath: every species needs a positive noise strength for a steady state")
+
+
+def solve(scene, preset="standard", progress=None, **overrides):
+    """Steady state of ``scene`` on radial grids; returns the dataset (method "grid").
+
+    ``preset``: "draft", "standard" or "fine" (or a Preset); ``overrides``: ``points`` (int or
+    tuple), ``tol``, ``tail_depth``, ``randomisations``, ``c_max`` (reduced speed of every
+    grid's end; default sized from the solution), or any field of ``Resolution``.
+    ``progress``: callable(stage: str, step: int, residual: float) or None.
+    """
+    t_start = time.perf_counter()
+    check_scene(scene)
+    c_max_fixed = overrides.pop("c_max", None)
+    p = _preset(preset, dict(overrides))
+    plan = make_plan(scene)
+    S = scene.n_species
+    res = p.resolution
+    closure = closure_temperatures(scene)
+    if not closure.converged or not np.all(np.isfinite(closure.temperature)):
+        raise SolverError(f"the Maxwellian closure found no steady state ({closure.message}); "
+                          "the grid solver starts from it")
+    theta = np.asarray(closure.temperature, float)
+    total_calls = 0
+
+    def prog(stage):
+        if progress is None:
+            return None
+        return lambda k, r: progress(stage, k, r)
+
+    # --- sizing pass
+    c0 = np.full(S, float(c_max_fixed) if c_max_fixed else 12.0)
+    grids, op, fp = _build(scene, theta, c0, p.sizing_points, res)
+    u0 = [g.maxwellian_log(n, m, t) for g, n, m, t in zip(grids, scene.densities, scene.masses, theta)]
+    sol = _solve_on(scene, grids, op, fp, u0, max(p.tol, 1e-8), prog("sizing"))
+    total_calls += sol.result.operator_calls
+    if not np.all(np.isfinite([m.temperature for m in sol.moments])):
+        raise SolverError("sizing pass failed: non-finite temperatures; " + sol.result.message)
+    theta = np.array([m.temperature for m in sol.moments])
+    if c_max_fixed:
+        c_max = np.full(S, float(c_max_fixed))
+    else:
+        c_max = np.array([dg.depth_speed(g, ui, m, t, p.tail_depth)
+                          for g, ui, m, t in zip(sol.grids, sol.u, scene.masses, theta)])
+        c_max = np.clip(1.05 * c_max, 5.0, 40.0)
+    # --- final solves
+    sols = []
+    prev_grids, prev_u = sol.grids, sol.u
+    for N in p.points:
+        grids, op, fp = _build(scene, theta, c_max, N, res)
+        s = _solve_on(scene, grids, op, fp, _transfer(prev_grids, prev_u, grids), p.tol,
+                      prog(f"N={N}"))
+        total_calls += s.result.operator_calls
+        sols.append(s)
+        prev_grids, prev_u = s.grids, s.u
+    fine = sols[-1]
+    scal = [_scalars(scene, s) for s in sols]
+    if len(sols) >= 2:
+        r2 = (p.points[-1] / p.points[-2]) ** 2
+        best = {k: scal[-1][k] + (scal[-1][k] - scal[-2][k]) / (r2 - 1.0) for k in scal[-1]}
+        err = {k: np.abs(best[k] - scal[-1][k]) for k in best}
+    else:
+        best = scal[-1]
+        err = {k: np.full_like(np.asarray(v, float), np.nan) for k, v in best.items()}
+    # --- randomised angular lattices: quadrature spread
+    stderr = {}
+    if p.randomisations > 0:
+        rng = np.random.default_rng(12345)
+        base = sols[0]
+        reps = []
+        for k in range(p.randomisations):
+            grids, op, fp = _build(scene, theta, c_max, p.points[0], res, shift=float(rng.random()))
+            s = _solve_on(scene, grids, op, fp, base.u, p.tol)
+            total_calls += s.result.operator_calls
+            reps.append(_scalars(scene, s))
+        reps.append(scal[0])
+        for k in best:
+            arr = np.array([r[k] for r in reps])
+            stderr[k] = arr.std(axis=0, ddof=1) / np.sqrt(len(arr))
+    # --- diagnostics of the finest grid
+    coll = dg.collisional_moments(scene, fine.grids, fine.u, res)
+    e_res, f4_res, zeta = dg.balance_residuals(scene, fine.moments, coll)
+    converged = all(s.result.converged for s in sols) and sol.result.converged
+    messages = [s.result.message for s in sols if not s.result.converged]
+    tails = [dg.tails(g, ui, m, mo) for g, ui, m, mo in zip(fine.grids, fine.u, scene.masses,
+                                                           fine.moments)]
+    reach = [dg.depth_speed(g, ui, m, mo.temperature, p.tail_depth) <= g.c_max * 1.0001
+             * np.sqrt(theta[i] / mo.temperature) + 1e-9
+             for i, (g, ui, m, mo) in enumerate(zip(fine.grids, fine.u, scene.masses, fine.moments))]
+    status = STATUS_OK if converged else STATUS_NOT_CONVERGED
+    if not all(reach):
+        status = STATUS_NOT_CONVERGED
+        messages.append(f"grid does not reach f/f(0) = {p.tail_depth:g} within c_max = 40; "
+                        "the tail beyond is extrapolated")
+    if not all(np.isfinite(best["temperature"])):
+        status = STATUS_FAILED
+        messages.append("non-finite temperature")
+    msg = "; ".join(messages) if messages else fine.result.message
+
+    # --- dataset
+    ds = new_dataset(scene, "grid")
+    add_reduced_speed_coords(ds)
+    for k, v in best.items():
+        dims = ("species",) if np.ndim(v) else ()
+        set_var(ds, k, dims, v)
+        set_var(ds, k + "_error", dims, err[k],
+                comment="size of the Richardson correction between the two finest grids")
+        if k in stderr:
+            set_var(ds, k + "_stderr", dims, stderr[k],
+                    comment="spread over randomly shifted angular lattices")
+    set_var(ds, "cooling_rate", "species", zeta,
+            comment="from the weak-form v^2 collisional moment of the finest-grid f")
+    set_var(ds, "energy_residual", "species", e_res)
+    set_var(ds, "fourth_moment_residual", "species", f4_res)
+    mass_res = [(g.volumes @ np.exp(ui) - n) / n for g, ui, n in zip(fine.grids, fine.u,
+                                                                       scene.densities)]
+    set_var(ds, "mass_residual", "species", mass_res)
+    Nf = fine.grids[0].points
+    node = np.arange(Nf)
+    ds.coords["node"] = ("node", node)
+    ds["node"].attrs = {"long_name": "radial grid node index", "units": "1"}
+    speeds = np.array([g.nodes for g in fine.grids])
+    Tf = np.array([m.temperature for m in fine.moments])
+    scale = np.sqrt(2 * Tf / scene.masses)
+    ds.coords["speed"] = (("species", "node"), speeds)
+    ds["speed"].attrs = {"long_name": "speed |v| of the grid node", "units": "1",
+                         "reference": "sqrt(T_b / reference mass)"}
+    ds.coords["c"] = (("species", "node"), speeds / scale[:, None])
+    ds["c"].attrs = {"long_name": "reduced speed |v| / sqrt(2 T_i / m_i)", "units": "1"}
+    d = scene.dimension
+    fc = np.array([np.exp(ui) * s ** d / n for ui, s, n in zip(fine.u, scale, scene.densities)])
+    set_var(ds, "f", ("species", "node"), fc)
+    set_var(ds, "phi", ("species", "c_tail"), [t[0] for t in tails])
+    set_var(ds, "tail_exponent", ("species", "c_tail"), [t[1] for t in tails])
+    set_var(ds, "overpopulation", ("species", "c_tail"), [t[2] for t in tails])
+    set_var(ds, "tail_speed", "species", [t[3] for t in tails])
+    set_var(ds, "speed_pdf", ("species", "c_bin"),
+            [dg.speed_pdf(g, ui, m, mo) for g, ui, m, mo in zip(fine.grids, fine.u, scene.masses,
+                                                                fine.moments)])
+    set_var(ds, "component_pdf", ("species", "w_bin"),
+            [dg.component_pdf(g, ui, m, mo) for g, ui, m, mo in zip(fine.grids, fine.u,
+                                                                    scene.masses, fine.moments)])
+    set_var(ds, "c_max", "species", c_max, long_name="end of the radial grid in reduced speed "
+            "of the scale temperature", units="1")
+    set_var(ds, "iterations", (), total_calls, long_name="collision-operator evaluations",
+            units="1")
+    wall = time.perf_counter() - t_start
+    set_var(ds, "wall_time", (), wall)
+    set_status(ds, status, msg)
+    ds.attrs.update({
+        "plan": json.dumps(plan),
+        "preset": preset if isinstance(preset, str) else "custom",
+        "solver_settings": json.dumps({"points": list(p.points), "sizing_points": p.sizing_points,
+                                       "tol": p.tol, "tail_depth": p.tail_depth,
+                                       "randomisations": p.randomisations,
+                                       "resolution": asdict(res),
+                                       "scale_temperature": theta.tolist(),
+                                       "c_max": c_max.tolist()}),
+        "closure_temperature": json.dumps(np.asarray(closure.temperature).tolist()),
+        "newton_steps": json.dumps([s.result.newton_steps for s in sols]),
+    })
+    return ds
+
+
+# ---------------------------------------------------------------- command line
+def add_arguments(p) -> None:
+    p.add_argument("--points", type=int, default=None, help="points of the coarser final grid "
+                   "(the finer has twice as many with Richardson presets)")
+    p.add_argument("--quiet", action="store_true", help="no progress display")
+
+
+def _progress_printer(stream=sys.stderr):
+    def show(stage, k, r):
+        stream.write(f"\r  {stage}: Newton step {k}, residual {r:.2e}   ")
+        stream.flush()
+    return show
+
+
+def cli_run(args) -> int:
+    from .cli import scene_from_args
+
+    scene = scene_from_args(args)
+    preset = args.preset or scene.grid.get("preset", "standard") if hasattr(scene, "grid") else "standard"
+    over = {}
+    if getattr(args, "points", None):
+        base = _preset(preset, {}).points
+        over["points"] = tuple(args.points * (x // base[0]) for x in base)
+    for key in ("points", "tail_depth", "c_max"):
+        if key in getattr(scene, "grid", {}) and key not in over:
+            over[key] = scene.grid[key]
+    quiet = getattr(args, "quiet", False) or not sys.stderr.isatty()
+    try:
+        ds = solve(scene, preset=preset, progress=None if quiet else _progress_printer(), **over)
+    except SolverError as exc:
+        from .cli import UserError
+        raise UserError(str(exc)) from None
+    if not quiet:
+        sys.stderr.write("\n")
+    print(report(ds, scene))
+    if args.output:
+        write_dataset(ds, args.output)
+        print(f"wrote {args.output}")
+    return 0 if int(ds["status"]) == STATUS_OK else 1
+
+
+def report(ds, scene) -> str:
+    """Short human summary of a grid result, with the closure for comparison."""
+    closure = json.loads(ds.attrs["closure_temperature"])
+    lines = [f"scene {scene.name}: grid solver, preset {ds.attrs['preset']}, "
+             f"status {int(ds['status'])} ({ds.attrs['message']})"]
+    lines.append(f"  {'species':<10} {'T_i/T_b':>12} {'+-':>8} {'closure':>10} {'a2':>10} "
+                 f"{'+-':>8} {'a3':>10}")
+    for k, name in enumerate(scene.names):
+        lines.append(f"  {name:<10} {float(ds.temperature[k]):12.7f} "
+                     f"{float(ds.temperature_error[k]):8.1e} {closure[k]:10.6f} "
+                     f"{float(ds.a2[k]):10.6f} {float(ds.a2_error[k]):8.1e} {float(ds.a3[k]):10.6f}")
+    if "temperature_ratio" in ds:
+        lines.append(f"  T_1/T_2 = {float(ds.temperature_ratio):.7f} "
+                     f"+- {float(ds.temperature_ratio_error):.1e}   (closure "
+                     f"{closure[0] / closure[1]:.6f})")
+    lines.append(f"  energy-balance residual {np.abs(ds.energy_residual.values).max():.1e}, "
+                 f"v^4 residual {np.abs(ds.fourth_moment_residual.values).max():.1e}, "
+                 f"mass residual {np.abs(ds.mass_residual.values).max():.1e}")
+    lines.append(f"  {int(ds.iterations)} operator evaluations, wall time "
+                 f"{float(ds.wall_time):.2f} s")
+    return "\n".join(lines)
