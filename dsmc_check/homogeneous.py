@@ -17,10 +17,10 @@ Model of the finite system (reduced units of the scene):
   ``<|v|^2>, <|v|^4>, <|v|^6>`` per species and the histograms are recorded; energy changes by
   collisions and by the bath are accumulated per interval.
 
-Random numbers: ``numpy.random.SeedSequence(seed).spawn(M)`` gives one ``Generator(SFC64)`` per
-sampling interval; all random numbers of an interval are pre-drawn from it in numpy and passed
-to the kernels, so a run is reproducible bit for bit for a seed (the kernels are serial, the
-result does not depend on the thread count).
+Random numbers: ``numpy.random.SeedSequence(seed).spawn(M + 1)``: the first child seeds the
+initial velocities (numpy ``Generator(SFC64)``), child ``k + 1`` seeds the explicit xoshiro256**
+state passed to the kernels for sampling interval k (kernels.py), so a run is reproducible bit
+for bit for a seed and independent of the thread count (the kernels are serial).
 """
 from __future__ import annotations
 
@@ -198,16 +198,15 @@ def simulate(system: System, t_end: float, sample_interval: float, seed: int,
     root = np.random.SeedSequence(seed)
     children = root.spawn(n_samples + 1)
 
-    # initial state
+    # initial state: Maxwellians at t_init, zero momentum per species
     rng0 = np.random.Generator(np.random.SFC64(children[0]))
-    vel = np.empty((ntot, d))
+    state = np.zeros((ntot, d + 1))
     for i in range(ns):
         o0, o1 = system.offsets[i], system.offsets[i + 1]
         w = rng0.standard_normal((o1 - o0, d)) * math.sqrt(t_init[i] / system.masses[i])
         w -= w.mean(axis=0)
-        vel[o0:o1] = w
-    tlast = np.zeros(ntot)
-    has_bath = bool(np.any(system.beta > 0) or np.any(system.diff > 0))
+        state[o0:o1, :d] = w
+    ki, wi, fi = K.ziggurat_tables()
 
     nbin_c = SPEED_EDGES.size - 1
     nbin_w = COMPONENT_EDGES.size - 1
@@ -225,7 +224,6 @@ def simulate(system: System, t_end: float, sample_interval: float, seed: int,
     gmax_seen = np.zeros(system.npairs.size)
     gmax = _gmax(system, np.asarray(t_init, dtype=np.float64), None)
     temps = np.asarray(t_init, dtype=np.float64).copy()
-    u_per = 3.0 + (1.0 if ns > 1 else 0.0) + (2.0 if d == 2 else 3.0) * 0.25
 
     bar = _Progress(t_end, progress)
     t = 0.0
@@ -234,39 +232,23 @@ def simulate(system: System, t_end: float, sample_interval: float, seed: int,
     wall0 = _time.perf_counter()
     try:
         for k in range(n_samples):
-            rng = np.random.Generator(np.random.SFC64(children[k + 1]))
+            rs = K.seed_state(children[k + 1])
             t_target = (k + 1) * sample_interval
-            ec = e_coll[k]
-            w4 = w4_coll[k]
             eb = e_bath[k]
-            nc = n_coll[k]
-            pos = np.zeros(3, dtype=np.int64)
-            status = K.RANDOMS_EXHAUSTED
-            while status == K.RANDOMS_EXHAUSTED:
-                rate = float(np.sum(system.npairs * system.kpair * gmax))
-                ncand = int(1.02 * rate * (t_target - t) + 4.0 * math.sqrt(rate * (t_target - t)
-                                                                          + 1.0) + 16)
-                u = rng.random(int(ncand * u_per) + K.U_PER_CANDIDATE + 16)
-                z = rng.standard_normal(2 * d * ncand + 2 * d) if has_bath else np.zeros(2 * d)
-                ex = rng.standard_exponential(ncand)
-                pos[:] = 0
-                t, status = K.event_loop(
-                    t, t_target, vel, tlast, system.offsets, system.masses, system.beta,
-                    system.var, system.diff, system.pair_i, system.pair_j, system.npairs,
-                    system.kpair, system.alpha_p, gmax, gmax_seen, u, z, ex, pos, ec, w4, eb,
-                    nc, n_cand, n_exceed, _GMAX_GROWTH)
+            K.event_loop(t, t_target, state, system.offsets, system.masses, system.beta,
+                         system.var, system.diff, system.pair_i, system.pair_j, system.npairs,
+                         system.kpair, system.alpha_p, gmax, gmax_seen, rs, ki, wi, fi,
+                         e_coll[k], w4_coll[k], eb, n_coll[k], n_cand, n_exceed, _GMAX_GROWTH)
             t = t_target
-            pos[:] = 0
-            z = rng.standard_normal(ntot * d) if has_bath else np.zeros(1)
-            K.synchronize(t, vel, tlast, system.offsets, system.masses, system.beta, system.var,
-                          system.diff, z, pos, eb)
+            K.synchronize(t, state, system.offsets, system.masses, system.beta, system.var,
+                          system.diff, rs, ki, wi, fi, eb)
             hb = k // hist_block
-            K.sample_moments(vel, system.offsets, system.masses, cmax, nbin_c, wmax, nbin_w,
+            K.sample_moments(state, system.offsets, cmax, nbin_c, wmax, nbin_w,
                              moments[k], speed_counts[hb], comp_counts[hb])
+            done = k + 1
             temps = system.masses * moments[k, :, 0] / d
             gmax = _gmax(system, temps, gmax_seen)
             gmax_seen[:] = 0.0
-            done = k + 1
             bar.update(t, f"T={np.array2string(temps, precision=4)}")
     except KeyboardInterrupt:
         interrupted = True
@@ -277,7 +259,7 @@ def simulate(system: System, t_end: float, sample_interval: float, seed: int,
                 moments=moments[:done], e_coll=e_coll[:done], w4_coll=w4_coll[:done],
                 e_bath=e_bath[:done], n_coll=n_coll[:done], n_cand=n_cand, n_exceed=n_exceed,
                 speed_counts=speed_counts, comp_counts=comp_counts, hist_block=hist_block,
-                sample_interval=sample_interval, velocities=vel)
+                sample_interval=sample_interval, velocities=state[:, :d].copy())
 
 
 def _estimates(system: System, mom, ecoll, w4, ebath, dt):
@@ -480,7 +462,8 @@ def _dataset(scene, system, rec, cfg, wall, kd):
         "majorant_exceedances": int(rec["n_exceed"].sum()),
         "collisions_per_second": float(ncoll_all / rec["wall"]) if rec["wall"] > 0 else 0.0,
         "interrupted": int(rec["interrupted"]),
-        "rng": "numpy SFC64, one Generator per sampling interval from SeedSequence(seed).spawn",
+        "rng": "xoshiro256** state per sampling interval seeded from SeedSequence(seed).spawn; "
+                "ziggurat normals; initial state numpy SFC64",
         "algorithm": "continuous-time DSMC (Poisson thinning at a majorant rate per species pair,"
                      " exact Ornstein-Uhlenbeck bath propagator applied lazily per particle)",
         "stderr_method": "batch means, batch length about 10 integrated autocorrelation times",

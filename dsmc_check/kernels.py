@@ -4,19 +4,23 @@ Physics: ``shared/PHYSICS.md`` section 2 (corrected binary collision rule), sect
 Ornstein-Uhlenbeck bath update), section 5 (observables).  Units are the scene's reduced units
 (``T_b``, reference mass and diameter; velocities in sqrt(T_b / reference mass)).
 
-State layout (flat float64 arrays, particles of species ``i`` stored contiguously in
-``offsets[i]:offsets[i+1]``):
-
-* ``vel``   (N, d)  velocities in the bath frame,
-* ``tlast`` (N,)    time of each particle's last update.
-
+State layout: one flat float64 array ``state`` of shape (N, d + 1), particles of species ``i``
+stored contiguously in ``offsets[i]:offsets[i+1]``; ``state[a, :d]`` is the velocity in the bath
+frame and ``state[a, d]`` the time of the particle's last update (one cache line per particle).
 A particle is only advanced to the current time when it is drawn as a collision candidate or
 when the whole system is sampled; the bath is integrated exactly over the elapsed interval
 (no time step, no splitting error).
 
-Random numbers are explicit arguments (pre-drawn numpy arrays, consumed through position
-counters held in ``pos``), so a run is reproducible bit for bit.  All kernels and their
-callees live in this module (numba's cache does not track callees in other modules).
+Random numbers: an explicit generator state ``rs`` (4 x uint64, xoshiro256**, Blackman & Vigna,
+"Scrambled linear pseudorandom number generators", ACM TOMS 47 (2021)) is passed to every
+kernel; the driver seeds one state per fixed chunk of work from ``numpy.random.SeedSequence``,
+so a run is reproducible bit for bit.  Normal deviates by the ziggurat method (Marsaglia & Tsang,
+J. Stat. Softw. 5(8), 2000; 256 layers, independent bits for layer, sign and abscissa as in
+Doornik's 2005 correction); its tables are explicit arguments built by :func:`ziggurat_tables`.
+(Measured on the 2-core development machine: drawing the numbers inside the kernel is about 4x
+cheaper than pre-drawing numpy arrays, which cost more than the collisions themselves.)
+All kernels and their callees live in this module (numba's cache does not track callees in other
+modules).
 """
 from __future__ import annotations
 
@@ -27,30 +31,126 @@ from numba import njit
 
 #: The one set of JIT options of the package (DESIGN.md: cache, numpy error model, no fastmath).
 JIT_OPTIONS = dict(cache=True, error_model="numpy", nogil=True)
+#: The same options plus numba-IR inlining, for the small per-event helpers.  Without it, a helper
+#: that LLVM declines to inline is called with reference-counted array arguments (two atomic
+#: operations per call): measured 50 ns instead of 2.5 ns per normal deviate.
+JIT_INLINE = dict(JIT_OPTIONS, inline="always")
 
-# status codes of :func:`event_loop`
-REACHED_END = 0
-RANDOMS_EXHAUSTED = 1
-
-# per-candidate upper bounds on random-number consumption
-U_PER_CANDIDATE = 6      # pair type, index a, index b, acceptance, impact (2 in 3-D)
+_ZIG_R = 3.6541528853610088    # right edge of the base layer (256 layers)
+_ZIG_V = 0.00492867323399      # area of each layer
 
 
-@njit(**JIT_OPTIONS)
-def ou_advance(vel, tlast, a, t, beta, var, diff, mass, z, pos):
-    """Advance particle ``a`` from ``tlast[a]`` to ``t`` with the exact bath propagator.
+def ziggurat_tables():
+    """Tables ``(ki, wi, fi)`` of the 256-layer normal ziggurat (f(x) = exp(-x^2/2)).
+
+    Layer edges ``x_0 = V/f(R)``, ``x_1 = R``, ``x_{i+1} = f^-1(V/x_i + f(x_i))``, ``x_256 = 0``;
+    ``ki[i] = floor(2^52 x_{i+1}/x_i)`` (int64), ``wi[i] = x_i / 2^52``, ``fi[i] = f(x_i)``
+    (257 entries, ``fi[256] = 1``).
+    """
+    f = lambda x: math.exp(-0.5 * x * x)  # noqa: E731
+    x = [_ZIG_V / f(_ZIG_R), _ZIG_R]
+    for i in range(1, 255):
+        x.append(math.sqrt(-2.0 * math.log(_ZIG_V / x[i] + f(x[i]))))
+    x.append(0.0)
+    x = np.array(x)
+    two52 = float(2 ** 52)
+    ki = np.array([int(two52 * x[i + 1] / x[i]) for i in range(256)], dtype=np.int64)
+    wi = x[:256] / two52
+    fi = np.exp(-0.5 * x * x)
+    return ki, wi, fi
+
+
+def seed_state(seed_sequence) -> np.ndarray:
+    """xoshiro256** state (4 x uint64) from a ``numpy.random.SeedSequence`` (never all zero)."""
+    st = seed_sequence.generate_state(4, dtype=np.uint64)
+    if not np.any(st):
+        st[0] = np.uint64(0x9E3779B97F4A7C15)
+    return st
+
+
+@njit(**JIT_INLINE)
+def rng_next(rs):
+    """Next 64 random bits of the xoshiro256** generator with state ``rs`` (updated in place)."""
+    s0 = rs[0]
+    s1 = rs[1]
+    s2 = rs[2]
+    s3 = rs[3]
+    x = s1 * np.uint64(5)
+    x = (x << np.uint64(7)) | (x >> np.uint64(57))
+    result = x * np.uint64(9)
+    t = s1 << np.uint64(17)
+    s2 ^= s0
+    s3 ^= s1
+    s1 ^= s2
+    s0 ^= s3
+    s2 ^= t
+    s3 = (s3 << np.uint64(45)) | (s3 >> np.uint64(19))
+    rs[0] = s0
+    rs[1] = s1
+    rs[2] = s2
+    rs[3] = s3
+    return result
+
+
+@njit(**JIT_INLINE)
+def rng_uniform(rs):
+    """Uniform deviate on [0, 1) with 53 random bits."""
+    return float(rng_next(rs) >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+
+
+@njit(**JIT_INLINE)
+def rng_exponential(rs):
+    """Standard exponential deviate ``-ln(1 - U)``, U uniform on [0, 1)."""
+    return -math.log(1.0 - rng_uniform(rs))
+
+
+@njit(**JIT_INLINE)
+def rng_normal(rs, ki, wi, fi):
+    """Standard normal deviate (256-layer ziggurat, tables from :func:`ziggurat_tables`).
+
+    ``ki`` int64, ``wi``, ``fi`` float64.  About 98.5% of the calls take the fast path (one
+    64-bit draw: 8 bits layer, 1 bit sign, 52 bits abscissa).  The tail beyond R uses
+    Marsaglia's (1964) exact method; it is written as a state of the single loop (no nested
+    loop), which keeps numba's code for the fast path tight.
+    """
+    tail = False
+    neg = False
+    while True:
+        if tail:
+            xx = -math.log(1.0 - rng_uniform(rs)) / _ZIG_R
+            yy = -math.log(1.0 - rng_uniform(rs))
+            if yy + yy > xx * xx:
+                return -(_ZIG_R + xx) if neg else _ZIG_R + xx
+            continue
+        r = rng_next(rs)
+        idx = np.int64(r & np.uint64(0xFF))
+        neg = ((r >> np.uint64(8)) & np.uint64(1)) != np.uint64(0)
+        rabs = np.int64(r >> np.uint64(12))
+        x = rabs * wi[idx]
+        if rabs < ki[idx]:
+            return -x if neg else x
+        if idx == 0:
+            tail = True
+            continue
+        if fi[idx] + rng_uniform(rs) * (fi[idx + 1] - fi[idx]) < math.exp(-0.5 * x * x):
+            return -x if neg else x
+
+
+@njit(**JIT_INLINE)
+def ou_advance(state, a, t, beta, var, diff, mass, rs, ki, wi, fi):
+    """Advance particle ``a`` from its last-update time ``state[a, d]`` to ``t`` exactly.
 
     Friction bath (recipes 1, 2; PHYSICS.md 4), per Cartesian component:
     ``v <- v e^(-beta dt) + sqrt(var (1 - e^(-2 beta dt))) xi``, ``var = D/beta = T_b/m``.
     White noise (``beta = 0``, ``diff = D > 0``): ``v <- v + sqrt(2 D dt) xi``.
-    No bath: free flight (velocity unchanged).  ``xi`` are standard normals taken from ``z``
-    at ``pos[1]``.  Returns the kinetic-energy change ``m/2 (|v'|^2 - |v|^2)`` (energy units).
+    No bath: free flight (velocity unchanged).  ``xi`` standard normals from ``rs``.
+    Returns the kinetic-energy change ``m/2 (|v'|^2 - |v|^2)`` (energy units).
     """
-    dt = t - tlast[a]
-    tlast[a] = t
+    d = state.shape[1] - 1
+    dt = t - state[a, d]
+    state[a, d] = t
     if dt <= 0.0:
         return 0.0
-    d = vel.shape[1]
     if beta > 0.0:
         e = math.exp(-beta * dt)
         # 1 - e^2 directly: for beta dt ~ 1e-3 the relative rounding error is ~1e-13, and
@@ -61,18 +161,16 @@ def ou_advance(vel, tlast, a, t, beta, var, diff, mass, z, pos):
         sd = math.sqrt(2.0 * diff * dt)
     else:
         return 0.0
-    k = pos[1]
     de = 0.0
     for c in range(d):
-        v0 = vel[a, c]
-        v1 = v0 * e + sd * z[k + c]
-        vel[a, c] = v1
+        v0 = state[a, c]
+        v1 = v0 * e + sd * rng_normal(rs, ki, wi, fi)
+        state[a, c] = v1
         de += v1 * v1 - v0 * v0
-    pos[1] = k + d
     return 0.5 * mass * de
 
 
-@njit(**JIT_OPTIONS)
+@njit(**JIT_INLINE)
 def impact_vector(g, gnorm, u1, u2, q):
     """Fill ``q = (g.s) s`` for an impact direction ``s`` drawn with weight ``Theta(s.g)(s.g)``.
 
@@ -97,17 +195,19 @@ def impact_vector(g, gnorm, u1, u2, q):
         q[2] = 0.5 * (g[2] - gnorm * nz)
 
 
-@njit(**JIT_OPTIONS)
-def collide(vel, a, b, q, alpha, mu_ab, mu_ba):
+@njit(**JIT_INLINE)
+def collide(state, a, b, q, alpha, mu_ab, mu_ba):
     """Apply the corrected inelastic collision rule (PHYSICS.md 2) to particles a, b.
 
     With ``q = (g.s) s``, ``g = v_a - v_b``, ``mu_ab = m_a/(m_a+m_b)``, ``mu_ba = m_b/(m_a+m_b)``:
     ``v_a' = v_a - (1+alpha) mu_ba q``,  ``v_b' = v_b + (1+alpha) mu_ab q``.
     Momentum is conserved exactly (up to rounding); the pair loses
     ``(1-alpha^2)/2 m_a m_b/(m_a+m_b) (g.s)^2``.
+    ``state`` is (N, d + 1) (velocities in the first d columns).
     Returns ``(|v_a|^2, |v_a'|^2, |v_b|^2, |v_b'|^2)`` (velocity^2 units).
     """
-    d = vel.shape[1]
+    d = state.shape[1] - 1
+    vel = state
     ca = (1.0 + alpha) * mu_ba
     cb = (1.0 + alpha) * mu_ab
     a0 = 0.0
@@ -139,10 +239,10 @@ def _pair_rates(npairs, kpair, gmax, cum):
 
 
 @njit(**JIT_OPTIONS)
-def event_loop(t, t_end, vel, tlast, offsets, masses, beta, var, diff,
-               pair_i, pair_j, npairs, kpair, alpha_p, gmax, gmax_seen,
-               u, z, ex, pos, e_coll, w4_coll, e_bath, n_coll, n_cand, n_exceed, gmax_growth):
-    """Continuous-time collision events from ``t`` until ``t_end`` (or until randoms run out).
+def event_loop(t, t_end, state, offsets, masses, beta, var, diff,
+               pair_i, pair_j, npairs, kpair, alpha_p, gmax, gmax_seen, rs, ki, wi, fi,
+               e_coll, w4_coll, e_bath, n_coll, n_cand, n_exceed, gmax_growth):
+    """Continuous-time collision events from ``t`` until ``t_end``; returns ``t_end``.
 
     Uniformisation (Poisson thinning) of the Kac master equation for pair types ``p = (i, j)``:
     candidates arrive at the majorant rate ``R = sum_p P_p K_p g_max,p`` with
@@ -154,117 +254,93 @@ def event_loop(t, t_end, vel, tlast, offsets, masses, beta, var, diff,
     ``|g| > g_max,p`` (a majorant exceedance, counted in ``n_exceed``) is accepted with
     probability 1 and ``g_max,p`` is raised to ``gmax_growth |g|`` from then on (the bound may
     depend on the past, so raising it is itself unbiased; only the exceeding candidate itself is
-    under-weighted).
+    under-weighted).  The candidate gap pending at ``t_end`` is discarded (memorylessness).
 
-    Random numbers: uniforms ``u``, standard normals ``z``, standard exponentials ``ex``, read
-    at ``pos[0], pos[1], pos[2]``.  Accumulators (updated in place): ``e_coll[i]``, ``e_bath[i]``
-    energy change of species i by collisions / by the bath, ``w4_coll[i]`` change of
-    ``sum |v|^4`` by collisions (for the v^4 balance of PHYSICS.md 9); ``n_coll[p]``, ``n_cand[p]``
-    accepted / candidate events; ``n_exceed[p]``; ``gmax_seen[p]`` largest ``|g|`` met.
-
-    Returns ``(t, status)``: ``REACHED_END`` with ``t = t_end`` (the pending exponential gap is
-    discarded: valid by memorylessness), or ``RANDOMS_EXHAUSTED`` (call again with fresh arrays).
+    Accumulators (updated in place): ``e_coll[i]``, ``e_bath[i]`` energy change of species i by
+    collisions / by the bath, ``w4_coll[i]`` change of ``sum |v|^4`` by collisions (v^4 balance,
+    PHYSICS.md 9); ``n_coll[p]``, ``n_cand[p]`` accepted / candidate events; ``n_exceed[p]``;
+    ``gmax_seen[p]`` largest ``|g|`` met.
     """
-    d = vel.shape[1]
+    d = state.shape[1] - 1
     npt = npairs.shape[0]
     cum = np.empty(npt)
     rtot = _pair_rates(npairs, kpair, gmax, cum)
     g = np.empty(d)
     q = np.empty(d)
-    nu = u.shape[0]
-    nz = z.shape[0]
-    nex = ex.shape[0]
-    need_z = 2 * d
+    if rtot <= 0.0:
+        return t_end
     while True:
-        if pos[2] >= nex or pos[0] + U_PER_CANDIDATE > nu or pos[1] + need_z > nz:
-            return t, RANDOMS_EXHAUSTED
-        if rtot <= 0.0:
-            return t_end, REACHED_END
-        tn = t + ex[pos[2]] / rtot
-        pos[2] += 1
-        if tn >= t_end:
-            return t_end, REACHED_END
-        t = tn
-        k = pos[0]
+        t = t + rng_exponential(rs) / rtot
+        if t >= t_end:
+            return t_end
         # pair type
         p = 0
         if npt > 1:
-            x = u[k] * rtot
+            x = rng_uniform(rs) * rtot
             while p < npt - 1 and x >= cum[p]:
                 p += 1
-        k += 1
         i = pair_i[p]
         j = pair_j[p]
         oi = offsets[i]
         ni = offsets[i + 1] - oi
-        a = int(u[k] * ni)
-        k += 1
-        if a >= ni:
-            a = ni - 1
+        a = min(int(rng_uniform(rs) * ni), ni - 1)
         if i == j:
-            b = int(u[k] * (ni - 1))
-            if b >= ni - 1:
-                b = ni - 2
+            b = min(int(rng_uniform(rs) * (ni - 1)), ni - 2)
             if b >= a:
                 b += 1
             b += oi
         else:
             oj = offsets[j]
             nj = offsets[j + 1] - oj
-            b = int(u[k] * nj)
-            if b >= nj:
-                b = nj - 1
-            b += oj
-        k += 1
+            b = oj + min(int(rng_uniform(rs) * nj), nj - 1)
         a += oi
         n_cand[p] += 1
-        e_bath[i] += ou_advance(vel, tlast, a, t, beta[i], var[i], diff[i], masses[i], z, pos)
-        e_bath[j] += ou_advance(vel, tlast, b, t, beta[j], var[j], diff[j], masses[j], z, pos)
+        e_bath[i] += ou_advance(state, a, t, beta[i], var[i], diff[i], masses[i], rs, ki, wi, fi)
+        e_bath[j] += ou_advance(state, b, t, beta[j], var[j], diff[j], masses[j], rs, ki, wi, fi)
         g2 = 0.0
         for c in range(d):
-            gc = vel[a, c] - vel[b, c]
+            gc = state[a, c] - state[b, c]
             g[c] = gc
             g2 += gc * gc
         gn = math.sqrt(g2)
         if gn > gmax_seen[p]:
             gmax_seen[p] = gn
-        accept = u[k] * gmax[p] < gn
-        k += 1
         if gn > gmax[p]:
             n_exceed[p] += 1
             gmax[p] = gmax_growth * gn
             rtot = _pair_rates(npairs, kpair, gmax, cum)
+            accept = True
+        else:
+            accept = rng_uniform(rs) * gmax[p] < gn
         if accept:
-            impact_vector(g, gn, u[k], u[k + 1], q)
-            k += 2
+            u1 = rng_uniform(rs)
+            u2 = rng_uniform(rs) if d == 3 else 0.0
+            impact_vector(g, gn, u1, u2, q)
             mi = masses[i]
             mj = masses[j]
             mu_ij = mi / (mi + mj)
-            a0, a1, b0, b1 = collide(vel, a, b, q, alpha_p[p], mu_ij, 1.0 - mu_ij)
+            a0, a1, b0, b1 = collide(state, a, b, q, alpha_p[p], mu_ij, 1.0 - mu_ij)
             e_coll[i] += 0.5 * mi * (a1 - a0)
             e_coll[j] += 0.5 * mj * (b1 - b0)
             w4_coll[i] += a1 * a1 - a0 * a0
             w4_coll[j] += b1 * b1 - b0 * b0
             n_coll[p] += 1
-        pos[0] = k
 
 
 @njit(**JIT_OPTIONS)
-def synchronize(t, vel, tlast, offsets, masses, beta, var, diff, z, pos, e_bath):
-    """Advance every particle to time ``t`` (exact bath propagator, :func:`ou_advance`).
-
-    Consumes up to ``N d`` normals from ``z`` at ``pos[1]`` (the caller provides enough).
-    """
+def synchronize(t, state, offsets, masses, beta, var, diff, rs, ki, wi, fi, e_bath):
+    """Advance every particle to time ``t`` (exact bath propagator, :func:`ou_advance`)."""
     ns = offsets.shape[0] - 1
     for i in range(ns):
         for a in range(offsets[i], offsets[i + 1]):
-            e_bath[i] += ou_advance(vel, tlast, a, t, beta[i], var[i], diff[i], masses[i], z, pos)
+            e_bath[i] += ou_advance(state, a, t, beta[i], var[i], diff[i], masses[i],
+                                    rs, ki, wi, fi)
 
 
 @njit(**JIT_OPTIONS)
-def sample_moments(vel, offsets, masses, speed_edges_max, n_speed, comp_edges_max, n_comp,
+def sample_moments(state, offsets, speed_edges_max, n_speed, comp_edges_max, n_comp,
                    moments, speed_counts, comp_counts):
-    """Moments and histograms of a synchronised snapshot.
+    """Moments and histograms of a synchronised snapshot (``state`` as in :func:`event_loop`).
 
     ``moments[i] = (<|v|^2>, <|v|^4>, <|v|^6>)`` of species i (bath frame, velocity^k units).
     Histograms (added to the int64 counters) of the reduced speed ``c = |v| / sqrt(2 T_i/m_i)`` on
@@ -274,7 +350,7 @@ def sample_moments(vel, offsets, masses, speed_edges_max, n_speed, comp_edges_ma
     unit variance in every snapshot, PHYSICS.md 5).  Values outside the range are not binned
     (the pdf normalisation uses the total count).
     """
-    d = vel.shape[1]
+    d = state.shape[1] - 1
     ns = offsets.shape[0] - 1
     for i in range(ns):
         s2 = 0.0
@@ -285,7 +361,7 @@ def sample_moments(vel, offsets, masses, speed_edges_max, n_speed, comp_edges_ma
         for a in range(o0, o1):
             v2 = 0.0
             for c in range(d):
-                v2 += vel[a, c] * vel[a, c]
+                v2 += state[a, c] * state[a, c]
             s2 += v2
             s4 += v2 * v2
             s6 += v2 * v2 * v2
@@ -303,7 +379,7 @@ def sample_moments(vel, offsets, masses, speed_edges_max, n_speed, comp_edges_ma
         for a in range(o0, o1):
             v2 = 0.0
             for c in range(d):
-                vc = vel[a, c]
+                vc = state[a, c]
                 v2 += vc * vc
                 x = (vc * ws + comp_edges_max) * wscale
                 if x >= 0.0 and x < n_comp:

@@ -40,7 +40,9 @@ def test_collision_conserves_momentum_and_loses_the_formula_energy(d):
     for _ in range(500):
         ma, mb = rng.uniform(0.1, 10.0, 2)
         alpha = rng.uniform(0.05, 1.0)
-        vel = rng.normal(size=(2, d)) * rng.uniform(0.1, 5.0)
+        state = np.zeros((2, d + 1))
+        state[:, :d] = rng.normal(size=(2, d)) * rng.uniform(0.1, 5.0)
+        vel = state[:, :d]
         v0 = vel.copy()
         g = vel[0] - vel[1]
         gn = float(np.linalg.norm(g))
@@ -48,7 +50,7 @@ def test_collision_conserves_momentum_and_loses_the_formula_energy(d):
         gs2 = float(q @ q)                      # q = (g.s) s  ->  |q|^2 = (g.s)^2
         assert float(g @ q) >= -1e-12 * gn * gn  # s.g >= 0 (approaching pair)
         mu = ma / (ma + mb)
-        a0, a1, b0, b1 = K.collide(vel, 0, 1, q, alpha, mu, 1.0 - mu)
+        a0, a1, b0, b1 = K.collide(state, 0, 1, q, alpha, mu, 1.0 - mu)
         p0 = ma * v0[0] + mb * v0[1]
         p1 = ma * vel[0] + mb * vel[1]
         scale = (ma + mb) * np.abs(v0).max()
@@ -79,20 +81,46 @@ def test_impact_direction_weight(d, b3_over_b1):
 
 
 def test_ou_advance_is_the_exact_propagator():
-    rng = np.random.default_rng(3)
     n, d = 200_000, 2
     beta, tb, m, dt = 0.7, 1.3, 2.0, 0.4
-    vel = np.full((n, d), 3.0)
-    tlast = np.zeros(n)
-    z = rng.standard_normal(n * d)
-    pos = np.zeros(3, dtype=np.int64)
+    state = np.zeros((n, d + 1))
+    state[:, :d] = 3.0
+    rs = K.seed_state(np.random.SeedSequence(3))
+    ki, wi, fi = K.ziggurat_tables()
     for a in range(n):
-        K.ou_advance(vel, tlast, a, dt, beta, tb / m, beta * tb / m, m, z, pos)
+        K.ou_advance(state, a, dt, beta, tb / m, beta * tb / m, m, rs, ki, wi, fi)
+    vel = state[:, :d]
     e = math.exp(-beta * dt)
     var = tb / m * (1 - e * e)
     assert abs(vel.mean() - 3.0 * e) < 4 * math.sqrt(var / (n * d))
     assert vel.var() == pytest.approx(var, rel=4 * math.sqrt(2.0 / (n * d)))
-    assert np.all(tlast == dt) and pos[1] == n * d
+    assert np.all(state[:, d] == dt)
+
+
+def _draw(fn, n, *args):
+    rs = K.seed_state(np.random.SeedSequence(99))
+    return np.array([fn(rs, *args) for _ in range(n)])
+
+
+def test_in_kernel_random_numbers():
+    """Ziggurat normals, uniforms and exponentials: moments, tails and KS distance."""
+    from scipy import stats
+
+    n = 400_000
+    z = _draw(K.rng_normal, n, *K.ziggurat_tables())
+    assert abs(z.mean()) < 4 / math.sqrt(n)
+    assert abs(z.var() - 1) < 4 * math.sqrt(2 / n)
+    assert abs(stats.kurtosis(z)) < 4 * math.sqrt(24 / n)
+    for c in (2.0, 3.0, 3.6541528853610088, 4.0):     # incl. the ziggurat's base edge R
+        p = 2 * stats.norm.sf(c)
+        assert abs(np.mean(np.abs(z) > c) - p) < 5 * math.sqrt(p / n) + 1e-6, c
+    assert stats.kstest(z, "norm").pvalue > 1e-4
+    u = _draw(K.rng_uniform, n)
+    assert u.min() >= 0 and u.max() < 1 and stats.kstest(u, "uniform").pvalue > 1e-4
+    e = _draw(K.rng_exponential, n)
+    assert stats.kstest(e, "expon").pvalue > 1e-4
+    # reproducible from the seed
+    assert np.array_equal(u, _draw(K.rng_uniform, n))
 
 
 def test_event_loop_conserves_momentum_without_bath():
