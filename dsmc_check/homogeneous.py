@@ -39,7 +39,7 @@ __all__ = ["run", "System", "build_system", "DEFAULT_PARTICLES", "DEFAULT_TIME_M
            "MAJORANT_SIGMAS"]
 
 #: default number of particles (all species together)
-DEFAULT_PARTICLES = 20_000
+DEFAULT_PARTICLES = 50_000
 #: default simulated time, in mean free times tau_c at T_b (PHYSICS.md 7)
 DEFAULT_TIME_MFT = 2000.0
 #: default sampling interval, in mean free times
