@@ -132,8 +132,7 @@ def test_event_loop_conserves_momentum_without_bath():
     p = (m * v).sum(axis=0)
     assert np.all(np.abs(p) < 1e-11 * np.abs(m * v).sum())   # initial momentum is set to 0
     assert rec["n_coll"].sum() > 500
-    # all energy change is collisional and equals minus the losses accumulated
-    e_end = 0.5 * (m * v * v).sum()
+    # no bath: no energy from the bath, collisions only remove energy
     assert np.all(rec["e_bath"] == 0)
     assert rec["e_coll"].sum() < 0
 
