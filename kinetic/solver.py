@@ -29,7 +29,7 @@ from .dataset import (STATUS_FAILED, STATUS_NOT_CONVERGED, STATUS_OK, TAIL_C,
                       add_reduced_speed_coords, new_dataset, set_status, set_var, write_dataset)
 from .grid.radial import RadialGrid
 from .operators.collision import CollisionOperator, Resolution
-from .operators.fokker_planck import fokker_planck_matrix
+from .operators.fokker_planck import FokkerPlanck
 from .plan import make_plan
 from .steady import SteadySolver
 
@@ -53,7 +53,8 @@ class Preset:
 PRESETS = {
     "draft": Preset(points=(32,), resolution=Resolution(3, 7.0, 12, 4, 6), tol=1e-9,
                     sizing_points=24),
-    "standard": Preset(points=(48, 96), resolution=Resolution(4, 7.0, 16, 5, 8), tol=1e-10),
+    "standard": Preset(points=(48, 96), resolution=Resolution(4, 7.0, 12, 4, 8), tol=1e-10,
+                       sizing_points=24),
     "fine": Preset(points=(96, 192), resolution=Resolution(6, 7.0, 24, 6, 10), tol=1e-11,
                    sizing_points=48),
 }
@@ -89,8 +90,40 @@ def _build(scene, theta, c_max, points, res, shift=0.5):
     grids = [RadialGrid(scene.dimension, points, float(np.sqrt(2 * theta[i] / scene.masses[i])),
                         float(c_max[i])) for i in range(S)]
     op = CollisionOperator(scene, grids, res, shift=shift)
-    fp = [fokker_planck_matrix(g, scene.friction[i], scene.diffusion[i]) for i, g in enumerate(grids)]
+    fp = [FokkerPlanck(g, scene.friction[i], scene.diffusion[i]) for i, g in enumerate(grids)]
     return grids, op, fp
+
+
+def initial_guess(scene, grids, theta):
+    """Start of the sizing pass: Maxwellians at the closure temperatures ``theta`` in the bulk,
+    continued beyond the speed where the slopes match by the large-speed balance of loss and
+    bath (PHYSICS.md section 10),
+
+        D u'^2 + beta v u' = nu(v),   u = ln f,   nu(v) ~ sum_j n_j sigma_ij^(d-1) B_1 sqrt(v^2 + <w^2>_j),
+
+    i.e. u' = -(beta v + sqrt(beta^2 v^2 + 4 D nu)) / (2 D): the exp(-A v^(3/2)) tail of white
+    noise, bending to the bath Gaussian with friction. A Maxwellian tail is far too thin, and the
+    steady tail is reached from it only through a slow front; this start is close everywhere."""
+    from .scene import angular_b
+
+    d = scene.dimension
+    out = []
+    for i, g in enumerate(grids):
+        m, T = scene.masses[i], theta[i]
+        v = g.nodes
+        uM = g.maxwellian_log(scene.densities[i], m, T)
+        nu = sum(scene.densities[j] * scene.sigma[i, j] ** (d - 1) * angular_b(1, d)
+                 * np.sqrt(v ** 2 + d * theta[j] / scene.masses[j]) for j in range(scene.n_species))
+        beta, D = scene.friction[i], scene.diffusion[i]
+        slope = -(beta * v + np.sqrt(beta ** 2 * v ** 2 + 4.0 * D * nu)) / (2.0 * D)
+        slopeM = -m * v / T
+        k = int(np.argmax(slopeM < slope)) if np.any(slopeM < slope) else len(v) - 1
+        u = uM.copy()
+        if k < len(v) - 1:
+            steps = 0.5 * (slope[k:-1] + slope[k + 1:]) * np.diff(v[k:])
+            u[k + 1:] = uM[k] + np.cumsum(steps)
+        out.append(u)
+    return out
 
 
 def _transfer(old_grids, u_old, new_grids):
@@ -105,9 +138,9 @@ class GridSolution:
     moments: list
 
 
-def _solve_on(scene, grids, op, fp, u0, tol, progress=None):
+def _solve_on(scene, grids, op, fp, u0, tol, progress=None, picard_steps=0, dt0=None):
     solver = SteadySolver(op, fp, grids, scene.densities, progress=progress)
-    r = solver.solve(u0, tol=tol)
+    r = solver.solve(u0, tol=tol, picard_steps=picard_steps, dt0=dt0)
     mom = [dg.moments(g, ui, m) for g, ui, m in zip(grids, r.u, scene.masses)]
     return GridSolution(grids, r.u, r, mom)
 
@@ -131,6 +164,18 @@ def check_scene(scene) -> None:
 
 
 def solve(scene, preset="standard", progress=None, **overrides):
+    """Steady state of ``scene`` on radial grids; returns the dataset (method "grid").
+
+    See ``_solve``. Small dense solves run with one BLAS thread (multithreaded OpenBLAS is
+    orders of magnitude slower on them on small machines).
+    """
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _solve(scene, preset, progress, **overrides)
+
+
+def _solve(scene, preset="standard", progress=None, **overrides):
     """Steady state of ``scene`` on radial grids; returns the dataset (method "grid").
 
     ``preset``: "draft", "standard" or "fine" (or a Preset); ``overrides``: ``points`` (int or
@@ -160,9 +205,13 @@ def solve(scene, preset="standard", progress=None, **overrides):
     # --- sizing pass
     c0 = np.full(S, float(c_max_fixed) if c_max_fixed else 12.0)
     grids, op, fp = _build(scene, theta, c0, p.sizing_points, res)
-    u0 = [g.maxwellian_log(n, m, t) for g, n, m, t in zip(grids, scene.densities, scene.masses, theta)]
-    sol = _solve_on(scene, grids, op, fp, u0, max(p.tol, 1e-8), prog("sizing"))
+    u0 = initial_guess(scene, grids, theta)
+    sol = _solve_on(scene, grids, op, fp, u0, max(p.tol, 1e-7), prog("sizing"))
     total_calls += sol.result.operator_calls
+    if not sol.result.converged:
+        # robust fallback: pseudo-transient continuation from the same start
+        sol = _solve_on(scene, grids, op, fp, u0, max(p.tol, 1e-7), prog("sizing"), dt0=1.0)
+        total_calls += sol.result.operator_calls
     if not np.all(np.isfinite([m.temperature for m in sol.moments])):
         raise SolverError("sizing pass failed: non-finite temperatures; " + sol.result.message)
     theta = np.array([m.temperature for m in sol.moments])
@@ -172,16 +221,18 @@ def solve(scene, preset="standard", progress=None, **overrides):
         c_max = np.array([dg.depth_speed(g, ui, m, t, p.tail_depth)
                           for g, ui, m, t in zip(sol.grids, sol.u, scene.masses, theta)])
         c_max = np.clip(1.05 * c_max, 5.0, 40.0)
-    # --- final solves
+    # --- final solves (the first on the sizing grid size: it adapts the tail to the new
+    # outer boundary cheaply before the expensive grids)
     sols = []
     prev_grids, prev_u = sol.grids, sol.u
-    for N in p.points:
+    for N in (p.sizing_points,) + tuple(p.points):
         grids, op, fp = _build(scene, theta, c_max, N, res)
         s = _solve_on(scene, grids, op, fp, _transfer(prev_grids, prev_u, grids), p.tol,
                       prog(f"N={N}"))
         total_calls += s.result.operator_calls
         sols.append(s)
         prev_grids, prev_u = s.grids, s.u
+    sols = sols[1:]
     fine = sols[-1]
     scal = [_scalars(scene, s) for s in sols]
     if len(sols) >= 2:
@@ -209,7 +260,7 @@ def solve(scene, preset="standard", progress=None, **overrides):
     # --- diagnostics of the finest grid
     coll = dg.collisional_moments(scene, fine.grids, fine.u, res)
     e_res, f4_res, zeta = dg.balance_residuals(scene, fine.moments, coll)
-    converged = all(s.result.converged for s in sols) and sol.result.converged
+    converged = all(s.result.converged for s in sols)
     messages = [s.result.message for s in sols if not s.result.converged]
     tails = [dg.tails(g, ui, m, mo) for g, ui, m, mo in zip(fine.grids, fine.u, scene.masses,
                                                            fine.moments)]
@@ -241,7 +292,7 @@ def solve(scene, preset="standard", progress=None, **overrides):
             comment="from the weak-form v^2 collisional moment of the finest-grid f")
     set_var(ds, "energy_residual", "species", e_res)
     set_var(ds, "fourth_moment_residual", "species", f4_res)
-    mass_res = [(g.volumes @ np.exp(ui) - n) / n for g, ui, n in zip(fine.grids, fine.u,
+    mass_res = [(g.weights @ np.exp(ui) - n) / n for g, ui, n in zip(fine.grids, fine.u,
                                                                        scene.densities)]
     set_var(ds, "mass_residual", "species", mass_res)
     Nf = fine.grids[0].points

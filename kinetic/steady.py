@@ -4,13 +4,14 @@ Unknowns: u_i = log f_i at the nodes of each species' grid (so f > 0 always). Fo
 
     Q_i(u) = sum_j J_ij + A_i f_i = 0,     sum_a V_a f_i(v_a) = n_i,
 
-with A_i the Fokker-Planck matrix. The residual is measured relative to the loss rate,
+with A_i f_i the bath term (point values, operators.fokker_planck). The residual is measured relative to the loss rate,
 R_i = Q_i / (nu_i f_i), so the tail counts as much as the bulk.
 
-1. Picard (an implicit step with infinite time step): (diag(nu_i) - A_i) f_i^new = gain_i(f),
+1. Picard (an implicit step with infinite time step): (diag(nu_i) - A_i^FV) f_i^new = gain_i(f)
+   with the finite-volume bath matrix,
    an M-matrix system, so f^new > 0 for any positive gain; then the mass is reset to n_i.
-2. Newton on R(u) = 0 with the mass constraints appended (least squares on the stacked system,
-   which is consistent because the pair operators conserve mass exactly), with backtracking.
+2. Newton on R(u) = 0 with the mass constraints (one dependent row per species replaced by the
+   constraint), with backtracking; the Jacobian of an accepted trial point is reused.
 
 Stops when max |R| < ``tol``; reports the number of operator evaluations and the history.
 """
@@ -41,8 +42,24 @@ def _tridiag_solve(M: np.ndarray, b: np.ndarray) -> np.ndarray:
     return solve_banded((1, 1), ab, b)
 
 
+def _log_step(d):
+    """Map a Newton step in u = ln f to the update applied: the step itself where f grows, and
+    ln(1 + d) (the same step taken in f) where it shrinks. Both agree to first order, so the
+    quadratic convergence is kept, but a node whose f must fall by many decades (an initial
+    tail far too fat) gets there in one step instead of one e-fold per step."""
+    return np.where(d >= 0.0, d, np.log(np.maximum(1.0 + d, 1e-6)))
+
+
+def _rms(R) -> float:
+    """Merit of the line search: root mean square of the relative residual over all nodes
+    (the max norm, used for the stopping test, is dominated by single tail nodes)."""
+    x = np.concatenate(R)
+    return float(np.sqrt(np.mean(x * x)))
+
+
 class SteadySolver:
-    """Steady solver for a collision operator ``op`` and FP matrices ``fp`` (one per species)."""
+    """Steady solver for a collision operator ``op`` and bath operators ``fp`` (one
+    ``operators.fokker_planck.FokkerPlanck`` per species)."""
 
     def __init__(self, op, fp, grids, densities, progress=None):
         self.op = op
@@ -52,7 +69,7 @@ class SteadySolver:
         self.progress = progress
 
     def _normalise(self, u):
-        return [ui + np.log(self.n[i] / (self.grids[i].volumes @ np.exp(ui))) for i, ui in enumerate(u)]
+        return [ui + np.log(self.n[i] / (self.grids[i].weights @ np.exp(ui))) for i, ui in enumerate(u)]
 
     def residual(self, u, jac=False):
         Q, nu, J = self.op.evaluate(u, jac=jac)
@@ -60,9 +77,10 @@ class SteadySolver:
         for i, ui in enumerate(u):
             f = np.exp(ui)
             gain = Q[i] + nu[i] * f
-            Q[i] = Q[i] + self.fp[i] @ f
+            F, dF = self.fp[i].evaluate(ui, jac=jac)
+            Q[i] = Q[i] + F
             if jac:
-                J[i][i] = J[i][i] + self.fp[i] * f[None, :]
+                J[i][i] = J[i][i] + dF
             R.append(Q[i] / (nu[i] * f))
             Q[i] = gain
         return R, nu, Q, J
@@ -71,36 +89,51 @@ class SteadySolver:
         R, nu, gain, _ = self.residual(u)
         new = []
         for i in range(len(u)):
-            M = np.diag(nu[i]) - self.fp[i]
+            M = np.diag(nu[i]) - self.fp[i].matrix
             f = _tridiag_solve(M, gain[i])
             new.append(np.log(np.maximum(f, 1e-300)))
         return self._normalise(new), max(np.abs(r).max() for r in R)
 
-    def newton_step(self, u):
-        R, nu, _, J = self.residual(u, jac=True)
+    def newton_delta(self, u, R, nu, J, inv_dt=0.0):
+        """Newton step for R(u) = 0 with the mass constraints.
+
+        The rows of one species are linearly dependent (the pair operators conserve mass
+        exactly: sum_a V_a nu_a f_a dR_a = 0), so the row of the node with the largest weight
+        is replaced by that species' mass constraint, giving a square, regular system.
+        """
         S = len(u)
         sizes = [ui.size for ui in u]
         off = np.concatenate([[0], np.cumsum(sizes)])
         N = off[-1]
-        A = np.zeros((N + S, N))
-        b = np.zeros(N + S)
+        A = np.empty((N, N))
+        b = np.empty(N)
         for i in range(S):
             f = np.exp(u[i])
             scale = 1.0 / (nu[i] * f)
+            rows = slice(off[i], off[i + 1])
             for k in range(S):
-                A[off[i]:off[i + 1], off[k]:off[k + 1]] = J[i][k] * scale[:, None]
-            b[off[i]:off[i + 1]] = -R[i]
-            V = self.grids[i].volumes
-            A[N + i, off[i]:off[i + 1]] = V * f / self.n[i]
-            b[N + i] = -(V @ f - self.n[i]) / self.n[i]
-        delta = np.linalg.lstsq(A, b, rcond=None)[0]
-        return [delta[off[i]:off[i + 1]] for i in range(S)], max(np.abs(r).max() for r in R)
+                A[rows, off[k]:off[k + 1]] = J[i][k] * scale[:, None]
+            if inv_dt:
+                A[rows, rows] -= inv_dt * np.eye(sizes[i])
+            b[rows] = -R[i]
+            V = self.grids[i].weights
+            drop = off[i] + int(np.argmax(V * nu[i] * f))
+            A[drop, :] = 0.0
+            A[drop, rows] = V * f / self.n[i]
+            b[drop] = -(V @ f - self.n[i]) / self.n[i]
+        delta = np.linalg.solve(A, b)
+        return [delta[off[i]:off[i + 1]] for i in range(S)]
 
     def res_norm(self, u):
         R, _, _, _ = self.residual(u)
         return max(np.abs(r).max() for r in R)
 
-    def solve(self, u0, tol=1e-10, picard_steps=3, max_newton=30, max_step=3.0) -> SteadyResult:
+    def solve(self, u0, tol=1e-10, picard_steps=3, max_newton=40, max_step=3.0,
+              dt0=None) -> SteadyResult:
+        """Iterate from ``u0``. ``dt0``: start with pseudo-transient continuation, Newton steps
+        for (1/dt) du/dt = R with a pseudo time step dt (in units of each node's collision time)
+        that grows as the residual falls (switched evolution relaxation), which is robust from a
+        poor start; None: plain Newton with backtracking."""
         u = self._normalise([np.asarray(x, float).copy() for x in u0])
         hist = []
         calls0 = self.op.calls
@@ -110,28 +143,58 @@ class SteadySolver:
             npic += 1
             hist.append(("picard", r))
         nnew = 0
-        r = self.res_norm(u)
+        R, nu, _, J = self.residual(u, jac=True)
+        r = max(np.abs(x).max() for x in R)
+        merit = _rms(R)
         hist.append(("eval", r))
         converged = r < tol
+        dt = dt0
         while not converged and nnew < max_newton:
-            delta, r0 = self.newton_step(u)
+            try:
+                delta = self.newton_delta(u, R, nu, J, 0.0 if dt is None else 1.0 / dt)
+            except np.linalg.LinAlgError:
+                delta = None
             nnew += 1
-            big = max(np.abs(d).max() for d in delta)
-            lam = min(1.0, max_step / big) if big > 0 else 1.0
             accepted = False
-            for _ in range(8):
-                trial = self._normalise([ui + lam * di for ui, di in zip(u, delta)])
-                rt = self.res_norm(trial)
-                if np.isfinite(rt) and rt < r0 * (1 - 1e-4 * lam) or rt < tol:
+            if delta is not None and dt is not None:
+                trial = self._normalise([ui + _log_step(di) for ui, di in zip(u, delta)])
+                Rt, nut, _, Jt = self.residual(trial, jac=True)
+                rt = max(np.abs(x).max() for x in Rt)
+                mt = _rms(Rt)
+                if np.isfinite(mt) and mt < 10.0 * merit:
                     accepted = True
-                    break
-                lam *= 0.5
+                    lam = dt
+                    dt = dt * min(10.0, max(0.5, merit / mt))
+                    if dt > 1e8:
+                        dt = None
+                else:
+                    dt *= 0.25
+                    nnew -= 1
+                    if dt < 1e-6:
+                        delta = None
+                    else:
+                        continue
+            elif delta is not None:
+                big = max(np.abs(d).max() for d in delta)
+                lam = min(1.0, max_step / big) if big > 0 else 1.0
+                for _ in range(6):
+                    trial = self._normalise([ui + _log_step(lam * di) for ui, di in zip(u, delta)])
+                    Rt, nut, _, Jt = self.residual(trial, jac=True)
+                    rt = max(np.abs(x).max() for x in Rt)
+                    mt = _rms(Rt)
+                    if np.isfinite(rt) and (mt < merit * (1 - 1e-4 * lam) or rt < tol):
+                        accepted = True
+                        break
+                    lam *= 0.5
             if not accepted:
                 # fall back to a positivity-preserving Picard step
-                trial, rt = self.picard(u)
-                rt = self.res_norm(trial)
+                trial, _ = self.picard(u)
                 npic += 1
-            u, r = trial, rt
+                Rt, nut, _, Jt = self.residual(trial, jac=True)
+                rt = max(np.abs(x).max() for x in Rt)
+                mt = _rms(Rt)
+                lam = 0.0
+            u, R, nu, J, r, merit = trial, Rt, nut, Jt, rt, mt
             hist.append(("newton", r, lam))
             if self.progress is not None:
                 self.progress(nnew, r)

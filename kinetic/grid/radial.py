@@ -5,9 +5,9 @@ reduced speed units. The grid of species i is scaled to its thermal speed
 u_i = sqrt(2 theta_i / m_i) (theta_i a scale temperature, usually the closure's T_i) and extends
 to c_max thermal speeds: h = c_max u_i / N.
 
-Cell volumes are exact shell volumes, V_a = omega_d (r_{a+1/2}^d - r_{a-1/2}^d) / d with
-omega_d = 2 pi (d = 2) or 4 pi (d = 3), so that sum_a V_a f_a is the discrete number density
-that every operator conserves.
+Cell volumes V_a = omega_d (r_{a+1/2}^d - r_{a-1/2}^d) / d (omega_d = 2 pi in 2D, 4 pi in 3D)
+serve the finite-volume bath matrix; the point-value weights ``weights`` (fourth order) define
+the discrete number density sum_a W_a f_a that every operator conserves.
 """
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -52,6 +52,25 @@ class RadialGrid:
     def volumes(self) -> np.ndarray:
         r = self.faces
         return sphere_area(self.dim) * (r[1:] ** self.dim - r[:-1] ** self.dim) / self.dim
+
+    @cached_property
+    def weights(self) -> np.ndarray:
+        """Quadrature weights W_a for point values: sum_a W_a g(v_a) ~ int g d^d v for smooth
+        even g, with error O(h^4).
+
+        d = 3: the midpoint rule for v^2 g (an even integrand: all odd derivatives vanish at
+        v = 0, so the rule is spectrally accurate). d = 2: the midpoint rule for v g plus the
+        Euler-Maclaurin end correction -h^2/24 (v g)'(0) = -h^2 g(0)/24, with
+        g(0) ~ (9 g_0 - g_1)/8. These are the weights of the discrete number density
+        n_i = sum_a W_a f_a that every operator conserves (exact shell volumes times point
+        values would be only second-order accurate)."""
+        h, v = self.h, self.nodes
+        W = sphere_area(self.dim) * h * v ** (self.dim - 1)
+        if self.dim == 2:
+            c = sphere_area(2) * h * h / 24.0
+            W[0] -= c * 9.0 / 8.0
+            W[1] += c / 8.0
+        return W
 
     @property
     def v_max(self) -> float:

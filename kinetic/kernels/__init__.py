@@ -5,3 +5,7 @@ callee of another module).
 """
 
 JIT_OPTIONS = dict(cache=True, error_model="numpy", nogil=True)
+
+# Kernels whose outer loop runs over independent grid nodes (results do not depend on the
+# number of threads: no reductions across threads).
+PARALLEL_OPTIONS = dict(JIT_OPTIONS, parallel=True)

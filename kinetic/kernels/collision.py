@@ -23,9 +23,9 @@ the collision rule.
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
-from . import JIT_OPTIONS
+from . import JIT_OPTIONS, PARALLEL_OPTIONS
 
 
 @njit(**JIT_OPTIONS)
@@ -178,7 +178,7 @@ def fold_ghosts(dGp, out):
             out[a, k] += dGp[a, k + 2]
 
 
-@njit(**JIT_OPTIONS)
+@njit(**PARALLEL_OPTIONS)
 def gain_pair(ui, hi, uj, hj, va, wq, Wq, cth, sth, Wth, sx, sy, sz, Ws,
               ki, kj, coef, want_jac, G, dGi, dGj):
     """Gain term G_ij at the nodes ``va`` of species i, and optionally its Jacobian.
@@ -208,7 +208,7 @@ def gain_pair(ui, hi, uj, hj, va, wq, Wq, cth, sth, Wth, sx, sy, sz, Ws,
     else:
         dpi = np.zeros((1, 1))
         dpj = np.zeros((1, 1))
-    for a in range(ni):
+    for a in prange(ni):
         v = va[a]
         acc_a = 0.0
         for q in range(nq):
@@ -300,3 +300,14 @@ def weak_moments_pair(vp, Wv, Fi, wq, Wq, Fj, cth, sth, Wth, sx, sy, sz, Ws, kf,
                     m4 += base * Ws[s] * d4
     out[0] += m2
     out[1] += m4
+
+
+@njit(**JIT_OPTIONS)
+def stencil_matrix(u, h, speeds, L):
+    """Dense L (len(speeds), len(u)) with log f(speeds) = L @ u (+ offsets), for Jacobians."""
+    idx = np.empty(4, np.int64)
+    w = np.empty(4)
+    for p in range(speeds.shape[0]):
+        stencil(u, speeds[p] / h - 0.5, idx, w)
+        for k in range(4):
+            L[p, idx[k]] += w[k]

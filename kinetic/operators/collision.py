@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..grid.radial import RadialGrid
-from ..kernels.collision import gain_pair, interp_log, stencil
+from ..kernels.collision import gain_pair, interp_log, stencil_matrix
 from .quadrature import AngleRule, ImpactRule, PartnerRule
 
 
@@ -41,12 +41,7 @@ class Resolution:
 def _stencil_matrix(u: np.ndarray, h: float, speeds: np.ndarray) -> np.ndarray:
     """Dense matrix L with (log f)(speeds) = L @ u + offset, for Jacobians."""
     L = np.zeros((speeds.size, u.size))
-    idx = np.empty(4, np.int64)
-    w = np.empty(4)
-    for p, s in enumerate(speeds):
-        stencil(u, s / h - 0.5, idx, w)
-        for k in range(4):
-            L[p, idx[k]] += w[k]
+    stencil_matrix(np.ascontiguousarray(u), h, np.ascontiguousarray(speeds), L)
     return L
 
 
@@ -121,7 +116,7 @@ class CollisionOperator:
                       p.angle.cos, p.angle.sin, p.angle.W,
                       p.impact.sx, p.impact.sy, p.impact.sz, p.impact.W,
                       p.ki, p.kj, p.coef, jac, G, dGi, dGj)
-            V = gi.volumes
+            V = gi.weights
             loss = nu_ij * f[i]
             Lm = V @ loss
             Gm = V @ G
