@@ -269,7 +269,7 @@ def summary(ds: xr.Dataset) -> str:
     if "species" in ds.coords:
         cols = [n for n in ("mass", "concentration", "temperature", "a2", "a3", "cooling_rate")
                 if n in ds and ds[n].dims == ("species",)]
-        head = f"  {'species':<12}" + "".join(f"{c:>15}" for c in cols)
+        head = f"  {'species':<12}" + "".join(f" {c:>20}" for c in cols)
         lines.append(head)
         for i, sp in enumerate(ds["species"].values):
             row = f"  {str(sp):<12}"
@@ -277,8 +277,8 @@ def summary(ds: xr.Dataset) -> str:
                 v = _fmt(ds[c].values[i])
                 err = next((e for e in (f"{c}_stderr", f"{c}_error") if e in ds), None)
                 if err is not None and ds[err].dims == ("species",):
-                    v += f"±{float(ds[err].values[i]):.1g}"
-                row += f"{v:>15}"
+                    v += f" ± {float(ds[err].values[i]):.1g}"
+                row += f" {v:>20}"
             lines.append(row)
     if "temperature_ratio" in ds:
         r = f"T_1/T_2 = {_fmt(ds['temperature_ratio'].values)}"

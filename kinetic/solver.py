@@ -51,13 +51,24 @@ class Preset:
 
 
 PRESETS = {
-    "draft": Preset(points=(32,), resolution=Resolution(3, 7.0, 12, 4, 6), tol=1e-9,
-                    sizing_points=24),
-    "standard": Preset(points=(48, 96), resolution=Resolution(4, 7.0, 12, 4, 8), tol=1e-10,
+    "draft": Preset(points=(16, 24), resolution=Resolution(4, 7.0, 12, 4, 6), tol=1e-9,
+                    sizing_points=16),
+    "standard": Preset(points=(24, 48), resolution=Resolution(4, 7.0, 12, 6, 8), tol=1e-10,
                        sizing_points=24),
-    "fine": Preset(points=(96, 192), resolution=Resolution(6, 7.0, 24, 6, 10), tol=1e-11,
-                   sizing_points=48),
+    "fine": Preset(points=(48, 96), resolution=Resolution(6, 7.0, 24, 10, 12), tol=1e-11,
+                   sizing_points=32),
 }
+"""Accuracy presets. The discretisation error is fourth order in the grid step (log-f
+interpolation, fourth-order differences and weights), so the two grids of a preset give a
+Richardson extrapolation X2 + (X2 - X1) / ((N2/N1)^4 - 1), and |X2 - X1| is reported as the
+(conservative) grid part of the error. The quadrature part is |X(res+) - X(res)| on the coarser
+grid with every quadrature size increased (``refined``)."""
+
+
+def refined(res: Resolution) -> Resolution:
+    """The quadrature used to estimate the quadrature error of ``res``."""
+    return Resolution(res.partner + 2, res.partner_range, res.angles + 6, res.impact + 4,
+                      res.azimuths + 4)
 
 
 def _preset(name, overrides) -> Preset:
@@ -221,32 +232,41 @@ def _solve(scene, preset="standard", progress=None, **overrides):
         c_max = np.array([dg.depth_speed(g, ui, m, t, p.tail_depth)
                           for g, ui, m, t in zip(sol.grids, sol.u, scene.masses, theta)])
         c_max = np.clip(1.05 * c_max, 5.0, 40.0)
-    # --- final solves (the first on the sizing grid size: it adapts the tail to the new
-    # outer boundary cheaply before the expensive grids)
+    # --- final solves on the grid family of the preset, each from the previous solution
     sols = []
     prev_grids, prev_u = sol.grids, sol.u
-    for N in (p.sizing_points,) + tuple(p.points):
+    for N in p.points:
         grids, op, fp = _build(scene, theta, c_max, N, res)
         s = _solve_on(scene, grids, op, fp, _transfer(prev_grids, prev_u, grids), p.tol,
                       prog(f"N={N}"))
         total_calls += s.result.operator_calls
         sols.append(s)
         prev_grids, prev_u = s.grids, s.u
-    sols = sols[1:]
     fine = sols[-1]
     scal = [_scalars(scene, s) for s in sols]
+    budget = {}
     if len(sols) >= 2:
-        r2 = (p.points[-1] / p.points[-2]) ** 2
-        best = {k: scal[-1][k] + (scal[-1][k] - scal[-2][k]) / (r2 - 1.0) for k in scal[-1]}
-        err = {k: np.abs(best[k] - scal[-1][k]) for k in best}
+        r4 = (p.points[-1] / p.points[-2]) ** 4
+        best = {k: scal[-1][k] + (scal[-1][k] - scal[-2][k]) / (r4 - 1.0) for k in scal[-1]}
+        grid_err = {k: np.abs(scal[-1][k] - scal[-2][k]) for k in best}
     else:
         best = scal[-1]
-        err = {k: np.full_like(np.asarray(v, float), np.nan) for k, v in best.items()}
+        grid_err = {k: np.full_like(np.asarray(v, float), np.nan) for k, v in best.items()}
+    # --- quadrature error: the coarser grid again with every quadrature size increased
+    base = sols[0]
+    grids, op, fp = _build(scene, theta, c_max, p.points[0], refined(res))
+    sq = _solve_on(scene, grids, op, fp, base.u, p.tol)
+    total_calls += sq.result.operator_calls
+    sq_scal = _scalars(scene, sq)
+    quad_err = {k: np.abs(sq_scal[k] - scal[0][k]) for k in best}
+    err = {k: np.sqrt(grid_err[k] ** 2 + quad_err[k] ** 2) for k in best}
+    for k in best:
+        budget[k] = {"grid": np.asarray(grid_err[k]).tolist(),
+                     "quadrature": np.asarray(quad_err[k]).tolist()}
     # --- randomised angular lattices: quadrature spread
     stderr = {}
     if p.randomisations > 0:
         rng = np.random.default_rng(12345)
-        base = sols[0]
         reps = []
         for k in range(p.randomisations):
             grids, op, fp = _build(scene, theta, c_max, p.points[0], res, shift=float(rng.random()))
@@ -284,7 +304,9 @@ def _solve(scene, preset="standard", progress=None, **overrides):
         dims = ("species",) if np.ndim(v) else ()
         set_var(ds, k, dims, v)
         set_var(ds, k + "_error", dims, err[k],
-                comment="size of the Richardson correction between the two finest grids")
+                comment="sqrt(grid^2 + quadrature^2): grid = change between the two grids "
+                        "(conservative for the extrapolated value), quadrature = change under "
+                        "refined quadrature on the coarser grid")
         if k in stderr:
             set_var(ds, k + "_stderr", dims, stderr[k],
                     comment="spread over randomly shifted angular lattices")
@@ -338,6 +360,7 @@ def _solve(scene, preset="standard", progress=None, **overrides):
                                        "c_max": c_max.tolist()}),
         "closure_temperature": json.dumps(np.asarray(closure.temperature).tolist()),
         "newton_steps": json.dumps([s.result.newton_steps for s in sols]),
+        "error_budget": json.dumps(budget),
     })
     return ds
 
@@ -360,14 +383,16 @@ def cli_run(args) -> int:
     from .cli import scene_from_args
 
     scene = scene_from_args(args)
-    preset = args.preset or scene.grid.get("preset", "standard") if hasattr(scene, "grid") else "standard"
+    grid_opts = dict(getattr(scene, "grid", {}) or {})
+    preset = args.preset or grid_opts.get("preset", "standard")
     over = {}
     if getattr(args, "points", None):
         base = _preset(preset, {}).points
-        over["points"] = tuple(args.points * (x // base[0]) for x in base)
-    for key in ("points", "tail_depth", "c_max"):
-        if key in getattr(scene, "grid", {}) and key not in over:
-            over[key] = scene.grid[key]
+        over["points"] = tuple(args.points * x // base[0] for x in base)
+    for key, name in (("points", "points"), ("tail_depth", "tail_depth"), ("c_max", "c_max"),
+                      ("tolerance", "tol"), ("randomisations", "randomisations")):
+        if key in grid_opts and name not in over:
+            over[name] = grid_opts[key]
     quiet = getattr(args, "quiet", False) or not sys.stderr.isatty()
     try:
         ds = solve(scene, preset=preset, progress=None if quiet else _progress_printer(), **over)
