@@ -45,6 +45,15 @@ def _stencil_matrix(u: np.ndarray, h: float, speeds: np.ndarray) -> np.ndarray:
     return L
 
 
+def pair_extra_points(kick: float) -> int:
+    """Extra quadrature (2 x extra partner points per panel, 2 x extra impact points) for a pair whose
+    restituting kick factor (1 + 1/alpha) mu is large: the gain integrand then concentrates
+    on grazing impacts and narrow partner ranges. 0 up to kick = 3 (alpha >= 1/2 for equal
+    masses), 1 at alpha = 0.2, 3 at alpha = 0.05 (measured: the partner and impact rules were
+    the dominant quadrature errors there; even partner counts converge more regularly)."""
+    return int(np.ceil(np.log2(kick / 3.0))) if kick > 3.0 else 0
+
+
 class _Pair:
     """Precomputed quadrature of one ordered pair (i, j)."""
 
@@ -59,11 +68,12 @@ class _Pair:
         self.kj = (1.0 + 1.0 / alpha) * mu_ij
         sig = float(scene.sigma[i, j]) ** (d - 1)
         self.coef = sig / alpha ** 2
+        extra = pair_extra_points(max(self.ki, self.kj))
         self.partner = PartnerRule.panels(d, grids[j].thermal_speed,
-                                          min(res.partner_range, grids[j].c_max), res.partner,
-                                          split=grids[i].nodes)
+                                          min(res.partner_range, grids[j].c_max),
+                                          res.partner + 2 * extra, split=grids[i].nodes)
         self.angle = AngleRule.build(d, res.angles, shift=shift)
-        self.impact = ImpactRule.build(d, res.impact, max(self.ki, self.kj),
+        self.impact = ImpactRule.build(d, res.impact + 2 * extra, max(self.ki, self.kj),
                                        azimuths=res.azimuths, shift=shift)
         v = grids[i].nodes
         w = self.partner.w
