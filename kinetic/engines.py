@@ -1,0 +1,285 @@
+"""Run one method on one scene, and run many such tasks on an engine (serial, process pool, Dask).
+
+* :func:`compute` -- closure, grid or DSMC on one scene, always returning a dataset in the shared
+  schema: a method that cannot treat the scene gives a dataset with ``status`` = failed and the
+  reason in ``attrs["message"]`` (never an exception), so that compares and sweeps go on.
+* :func:`run_task` -- the unit of work of a sweep: compute, then write the point file atomically
+  (``kinetic.dataset.write_dataset``), return a small summary dict.  It runs inside workers, so it
+  takes only plain data (the scene as JSON) and sets numba's thread count first.
+* Engines: :class:`SerialEngine`, :class:`PoolEngine` (``concurrent.futures`` with the *spawn*
+  context -- numba's OpenMP pool is not fork-safe), :class:`DaskEngine` (``dask.distributed``:
+  a scheduler address or a ``LocalCluster``).  ``engine.run(fn, tasks)`` yields
+  ``(task, summary_or_None, error_text_or_None)`` as tasks finish, in completion order.
+
+Threads: every task calls ``numba.set_num_threads(threads)`` with ``workers * threads <= cores``.
+Results do not depend on the thread count (the grid solver's kernels and the DSMC's per-chunk
+generators are thread-count independent), so engines give identical numbers.
+"""
+from __future__ import annotations
+
+import json
+import os
+import time
+import traceback
+
+__all__ = ["METHODS", "compute", "run_task", "cpu_count", "SerialEngine", "PoolEngine",
+           "DaskEngine", "make_engine"]
+
+METHODS = ("closure", "grid", "dsmc")
+
+
+def cpu_count() -> int:
+    """Cores this process may use (scheduler affinity), at least 1."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - non-Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def _set_threads(threads) -> None:
+    if not threads:
+        return
+    try:
+        import numba
+        numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
+    except ImportError:  # pragma: no cover
+        pass
+
+
+def failed_dataset(scene, method: str, message: str, wall: float = 0.0):
+    """A dataset in the shared schema that only records a failure (status 2, message)."""
+    from .dataset import STATUS_FAILED, new_dataset, set_status, set_var
+
+    ds = new_dataset(scene, method)
+    set_var(ds, "wall_time", (), wall)
+    set_status(ds, STATUS_FAILED, message)
+    return ds
+
+
+def compute(scene, method: str, preset: str = "standard", seed: int | None = None,
+            particles: int | None = None, time_: float | None = None, progress=None):
+    """Run ``method`` ("closure", "grid" or "dsmc") on ``scene``; return its dataset.
+
+    preset: grid accuracy preset; seed, particles, time_: DSMC settings (None: the scene's
+    ``[dsmc]`` table or the DSMC defaults); time_ in reduced time units.  Errors that concern
+    the scene (SceneError, SolverError, ValueError from the DSMC's argument checks, a closure
+    without steady state) come back as a failed dataset; programming errors propagate.
+    """
+    from .scene import SceneError
+
+    if method not in METHODS:
+        raise ValueError(f"method = {method!r}: allowed are {', '.join(METHODS)}")
+    t0 = time.perf_counter()
+    try:
+        if method == "closure":
+            from .closure import closure_dataset
+            return closure_dataset(scene)
+        if method == "grid":
+            from .solver import SolverError, solve
+            try:
+                return solve(scene, preset=preset or "standard", progress=progress)
+            except SolverError as exc:
+                return failed_dataset(scene, method, f"grid: {exc}", time.perf_counter() - t0)
+        from dsmc_check.homogeneous import run
+        return run(scene, particles=particles, time=time_, seed=seed, progress=bool(progress))
+    except (SceneError, ValueError, ArithmeticError) as exc:
+        return failed_dataset(scene, method, f"{method}: {type(exc).__name__}: {exc}",
+                              time.perf_counter() - t0)
+
+
+def run_task(task: dict) -> dict:
+    """Compute one sweep task and write its point file atomically; return a summary dict.
+
+    task keys: ``scene`` (JSON), ``method``, ``preset``, ``seed``, ``particles``, ``time``,
+    ``threads``, ``path`` (point file), ``attrs`` (extra global attributes, str/int/float).
+    Any exception inside the computation is recorded in the point file as a failure (status 2,
+    message with the exception) -- the sweep goes on.  Returns {index, method, status, message,
+    wall_time, path}.
+    """
+    import numpy as np
+
+    from .dataset import STATUS_FAILED, write_dataset
+    from .scene import Scene
+
+    _set_threads(task.get("threads"))
+    t0 = time.perf_counter()
+    scene = Scene.from_dict(json.loads(task["scene"]), name=task.get("name", "point"))
+    try:
+        ds = compute(scene, task["method"], preset=task.get("preset"), seed=task.get("seed"),
+                     particles=task.get("particles"), time_=task.get("time"))
+    except Exception as exc:  # noqa: BLE001 - a failed point must not stop the sweep
+        tb = traceback.format_exc(limit=3).strip().splitlines()
+        ds = failed_dataset(scene, task["method"],
+                            f"{task['method']}: {type(exc).__name__}: {exc} ({tb[-1] if tb else ''})",
+                            time.perf_counter() - t0)
+    ds.attrs.update(task.get("attrs", {}))
+    write_dataset(ds, task["path"])
+    status = int(ds["status"].values) if "status" in ds else STATUS_FAILED
+    wall = float(ds["wall_time"].values) if "wall_time" in ds else float("nan")
+    return {"index": task["index"], "method": task["method"], "status": status,
+            "message": ds.attrs.get("message", ""), "wall_time": wall if np.isfinite(wall) else
+            time.perf_counter() - t0, "path": task["path"]}
+
+
+# ----------------------------------------------------------------------------------- engines
+class SerialEngine:
+    """Run tasks one after the other in this process (``threads`` numba threads each)."""
+
+    name = "serial"
+
+    def __init__(self, threads: int | None = None):
+        self.workers = 1
+        self.threads = threads or cpu_count()
+
+    def describe(self) -> str:
+        return f"serial ({self.threads} numba thread{'s' * (self.threads != 1)})"
+
+    def run(self, fn, tasks):
+        for t in tasks:
+            t = dict(t, threads=self.threads)
+            try:
+                yield t, fn(t), None
+            except KeyboardInterrupt:
+                raise
+            except Exception as exc:  # noqa: BLE001
+                yield t, None, f"{type(exc).__name__}: {exc}"
+
+    def close(self):
+        pass
+
+
+def _worker_init(threads: int) -> None:  # pragma: no cover - runs in the child
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    _set_threads(threads)
+
+
+class PoolEngine:
+    """Local process pool (``multiprocessing`` spawn context), ``workers x threads <= cores``."""
+
+    name = "pool"
+
+    def __init__(self, workers: int | None = None, threads: int | None = None):
+        cores = cpu_count()
+        self.workers = max(1, int(workers or cores))
+        self.threads = max(1, int(threads or max(1, cores // self.workers)))
+
+    def describe(self) -> str:
+        return (f"process pool ({self.workers} worker{'s' * (self.workers != 1)} x "
+                f"{self.threads} numba thread{'s' * (self.threads != 1)}, spawn)")
+
+    def run(self, fn, tasks):
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        tasks = [dict(t, threads=self.threads) for t in tasks]
+        if not tasks:
+            return
+        ex = ProcessPoolExecutor(max_workers=min(self.workers, len(tasks)),
+                                 mp_context=mp.get_context("spawn"),
+                                 initializer=_worker_init, initargs=(self.threads,))
+        try:
+            futs = {ex.submit(fn, t): t for t in tasks}
+            for fut in as_completed(futs):
+                t = futs[fut]
+                try:
+                    yield t, fut.result(), None
+                except Exception as exc:  # noqa: BLE001 - e.g. BrokenProcessPool
+                    yield t, None, f"{type(exc).__name__}: {exc}"
+        finally:
+            ex.shutdown(wait=True, cancel_futures=True)
+
+    def close(self):
+        pass
+
+
+class DaskEngine:
+    """``dask.distributed``: connect to ``address`` (``tcp://host:8786``) or start a
+    ``LocalCluster`` of ``local_workers`` workers (one task thread each; ``processes=False``
+    runs the workers as threads of this process).  Numba threads per task are chosen per
+    host so that tasks x threads <= that host's cores."""
+
+    name = "dask"
+
+    def __init__(self, address: str | None = None, local_workers: int | None = None,
+                 processes: bool = True, threads: int | None = None):
+        try:
+            from distributed import Client, LocalCluster
+        except ImportError as exc:  # pragma: no cover
+            raise RuntimeError("the dask engine needs dask.distributed: "
+                               "pip install 'dask[distributed]'") from exc
+        self._cluster = None
+        if address:
+            self.client = Client(address)
+        else:
+            n = max(1, int(local_workers or cpu_count()))
+            self._cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes,
+                                         dashboard_address=None)
+            self.client = Client(self._cluster)
+        self._threads_fixed = threads
+        self._plan_threads()
+
+    def _plan_threads(self):
+        info = self.client.scheduler_info()["workers"]
+        slots_per_host: dict[str, int] = {}
+        for w in info.values():
+            slots_per_host[w["host"]] = slots_per_host.get(w["host"], 0) + int(w["nthreads"])
+        cores = self.client.run(cpu_count)
+        self.threads_by_worker = {}
+        for addr, w in info.items():
+            c = int(cores.get(addr, 1))
+            self.threads_by_worker[addr] = self._threads_fixed or max(
+                1, c // max(1, slots_per_host[w["host"]]))
+        self.workers = sum(int(w["nthreads"]) for w in info.values())
+        self.threads = min(self.threads_by_worker.values()) if self.threads_by_worker else 1
+
+    def describe(self) -> str:
+        where = "LocalCluster" if self._cluster is not None else self.client.scheduler.address
+        return f"dask ({where}, {self.workers} task slots x {self.threads} numba thread(s))"
+
+    def run(self, fn, tasks):
+        from distributed import as_completed
+
+        tasks = [dict(t, threads_by_worker=self.threads_by_worker) for t in tasks]
+        if not tasks:
+            return
+        futs = self.client.map(_dask_task, [fn] * len(tasks), tasks, pure=False)
+        index = {f.key: t for f, t in zip(futs, tasks)}
+        try:
+            for fut in as_completed(futs):
+                t = index[fut.key]
+                try:
+                    yield t, fut.result(), None
+                except Exception as exc:  # noqa: BLE001
+                    yield t, None, f"{type(exc).__name__}: {exc}"
+        finally:
+            for f in futs:
+                f.cancel()
+
+    def close(self):
+        self.client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+
+
+def _dask_task(fn, task):  # pragma: no cover - runs on a Dask worker
+    from distributed import get_worker
+
+    threads = task.pop("threads_by_worker", {}).get(get_worker().address, 1)
+    return fn(dict(task, threads=threads))
+
+
+def make_engine(kind: str = "pool", workers: int | None = None, threads: int | None = None,
+                scheduler: str | None = None, dask_local: int | None = None,
+                dask_processes: bool = True):
+    """Engine from CLI-style options: kind "serial", "pool" or "dask" (implied by
+    ``scheduler`` or ``dask_local``)."""
+    if scheduler or dask_local:
+        return DaskEngine(address=scheduler, local_workers=dask_local or workers,
+                          processes=dask_processes, threads=threads)
+    if kind == "serial":
+        return SerialEngine(threads)
+    if kind == "pool":
+        return PoolEngine(workers, threads)
+    if kind == "dask":
+        return DaskEngine(local_workers=workers, processes=dask_processes, threads=threads)
+    raise ValueError(f"engine = {kind!r}: allowed are serial, pool, dask")
