@@ -312,6 +312,11 @@ def _solve(scene, preset="standard", progress=None, **overrides):
                     comment="spread over randomly shifted angular lattices")
     set_var(ds, "cooling_rate", "species", zeta,
             comment="from the weak-form v^2 collisional moment of the finest-grid f")
+    Tfin = np.array([m.temperature for m in fine.moments])
+    zeta_balance = (2 * scene.masses * scene.diffusion - 2 * scene.friction * Tfin) / Tfin
+    set_var(ds, "cooling_rate_error", "species", np.abs(zeta - zeta_balance),
+            comment="difference to the cooling rate implied by the exact energy balance "
+                    "zeta_i T_i = 2 m_i D_i - 2 beta_i T_i")
     set_var(ds, "energy_residual", "species", e_res)
     set_var(ds, "fourth_moment_residual", "species", f4_res)
     mass_res = [(g.weights @ np.exp(ui) - n) / n for g, ui, n in zip(fine.grids, fine.u,
