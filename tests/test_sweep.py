@@ -1,0 +1,257 @@
+"""kinetic.sweep: format, coordinates, resume, failures, kill + resume, engines (pool, Dask)."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from kinetic.cli import main
+from kinetic.closure import closure_temperatures
+from kinetic.dataset import open_dataset
+from kinetic.engines import PoolEngine, SerialEngine, cpu_count
+from kinetic.scene import SceneError, load_scene
+from kinetic.sweep import (builtin_sweeps, load_sweep, point_seed, run_sweep, sweep_from_dict,
+                           work_folder)
+
+CLOSURE_SWEEP = {
+    "name": "t_closure", "scene": "paper_fig2", "methods": ["closure"], "seed": 5,
+    "axes": [{"path": "mass_ratio", "values": [0.1, 0.5]},
+             {"path": "collisions.restitution", "start": 0.1, "stop": 1.0, "num": 10}],
+}
+
+
+def _write(tmp_path, text, name="s.toml"):
+    p = tmp_path / name
+    p.write_text(textwrap.dedent(text))
+    return p
+
+
+def test_builtin_sweeps():
+    names = builtin_sweeps()
+    assert "paper_fig2_sweep" in names and "small_sweep" in names
+    sw = load_sweep("paper_fig2_sweep")
+    assert sw.shape == (5, 20) and sw.methods == ("closure", "grid")
+    alphas = sw.axes[1].values
+    assert 0.5 in alphas and alphas[0] == 0.05 and alphas[-1] == 1.0 and sw.axes[1].name == \
+        "restitution"
+    assert sw.base.bath.recipe == "2" and sw.base.bath.rate == 0.1
+    np.testing.assert_allclose(sw.base.densities, [0.5, 0.5])
+
+
+def test_validation_errors(tmp_path):
+    bad = [
+        ({**CLOSURE_SWEEP, "bogus": 1}, "bogus"),
+        ({**CLOSURE_SWEEP, "methods": ["closure", "magic"]}, "methods"),
+        ({**CLOSURE_SWEEP, "axes": [{"path": "collisions.restitution", "values": [0.5, 1.5]}]},
+         "restitution"),
+        ({**CLOSURE_SWEEP, "axes": [{"path": "nowhere.field", "values": [1]}]}, "nowhere"),
+        ({**CLOSURE_SWEEP, "mode": "list"}, "equal lengths"),
+        ({**CLOSURE_SWEEP, "axes": [{"path": "mass_ratio"}]}, "start"),
+        ({**CLOSURE_SWEEP, "preset": "ultra"}, "preset"),
+    ]
+    for d, text in bad:
+        with pytest.raises(SceneError, match=text):
+            sweep_from_dict(d)
+    p = _write(tmp_path, "name = [", "broken.toml")
+    with pytest.raises(SceneError, match="TOML"):
+        load_sweep(p)
+    with pytest.raises(SceneError, match="no such"):
+        load_sweep("no_such_sweep")
+
+
+def test_point_seeds_from_seed_sequence():
+    kids = np.random.SeedSequence(5).spawn(4)
+    for i, k in enumerate(kids):
+        assert point_seed(5, i) == int(k.generate_state(1, dtype=np.uint32)[0])
+    assert len({point_seed(5, i) for i in range(100)}) == 100
+
+
+def test_closure_sweep_coordinates_and_values(tmp_path):
+    sw = sweep_from_dict(CLOSURE_SWEEP)
+    ds, summ = run_sweep(sw, tmp_path / "out.nc", engine=SerialEngine(1), progress=False)
+    assert summ.done == 20 and summ.skipped == 0 and summ.failed == 0
+    assert ds.temperature_ratio.dims == ("mass_ratio", "restitution")
+    assert "method" not in ds.dims
+    back = open_dataset(tmp_path / "out.nc")
+    line = back.temperature_ratio.sel(restitution=0.5)
+    assert line.dims == ("mass_ratio",)
+    ref = closure_temperatures(load_scene("paper_fig2").with_fields(
+        {"mass_ratio": 0.1, "collisions.restitution": 0.5})).temperature_ratio
+    assert float(line.sel(mass_ratio=0.1)) == pytest.approx(ref, rel=1e-12)
+    assert np.all(back.status.values == 0)
+    np.testing.assert_allclose(back.mass.sel(mass_ratio=0.1, restitution=0.5), [0.5, 5.0])
+    import matplotlib
+    matplotlib.use("Agg")
+    back.temperature_ratio.sel(restitution=0.5).plot()   # the documented one-liner
+    back.temperature_ratio.plot(hue="mass_ratio")
+
+
+def test_resume_skips_finished_and_recomputes_changed(tmp_path):
+    sw = sweep_from_dict(CLOSURE_SWEEP)
+    out = tmp_path / "out.nc"
+    run_sweep(sw, out, engine=SerialEngine(1), progress=False)
+    files = sorted(work_folder(out).glob("p*.nc"))
+    assert len(files) == 20
+    files[3].unlink()
+    (work_folder(out) / "p00001-closure-x.nc.tmpabc").write_text("stale temp file")
+    _, summ = run_sweep(sw, out, engine=SerialEngine(1), progress=False)
+    assert (summ.done, summ.skipped) == (1, 19)
+    changed = sweep_from_dict({**CLOSURE_SWEEP, "set": {"bath.rate": 0.2}})
+    _, summ = run_sweep(changed, out, engine=SerialEngine(1), progress=False)
+    assert summ.done == 20
+
+
+def test_failed_points_recorded_sweep_continues(tmp_path):
+    d = {"scene": "paper_fig2", "methods": ["closure", "grid"], "preset": "draft",
+         "axes": [{"path": "bath.recipe", "values": ["2", "none"]}]}
+    sw = sweep_from_dict(d)
+    ds, summ = run_sweep(sw, tmp_path / "f.nc", engine=SerialEngine(1), progress=False)
+    assert summ.failed == 2 and summ.done == 4
+    st = ds.status.sel(recipe="none")
+    assert np.all(st.values == 2) and np.all(ds.status.sel(recipe="2").values == 0)
+    assert "grid" in str(ds.message.sel({"recipe": "none", "method": "grid"}).values)
+    assert np.isnan(float(ds.temperature_ratio.sel({"recipe": "none", "method": "grid"})))
+    # rerun: failed tasks are finished tasks (skipped) unless asked to retry
+    _, summ = run_sweep(sw, tmp_path / "f.nc", engine=SerialEngine(1), progress=False)
+    assert summ.skipped == 4 and summ.done == 0
+    _, summ = run_sweep(sw, tmp_path / "f.nc", engine=SerialEngine(1), progress=False,
+                        retry_failed=True)
+    assert summ.done == 2 and summ.failed == 2
+
+
+def test_list_mode(tmp_path):
+    d = {"scene": "paper_fig2", "mode": "list",
+         "axes": [{"path": "mass_ratio", "values": [0.1, 0.2, 0.5]},
+                  {"path": "alpha", "name": "alpha", "values": [0.3, 0.6, 0.9]}]}
+    ds, _ = run_sweep(sweep_from_dict(d), tmp_path / "l.nc", engine=SerialEngine(1),
+                      progress=False)
+    assert ds.temperature_ratio.dims == ("point",)
+    assert list(ds.alpha.values) == [0.3, 0.6, 0.9]
+    assert float(ds.temperature_ratio.swap_dims(point="alpha").sel(alpha=0.6)) == \
+        pytest.approx(closure_temperatures(load_scene("paper_fig2").with_fields(
+            {"mass_ratio": 0.2, "alpha": 0.6})).temperature_ratio)
+
+
+def test_species_axis_name_and_inline_scene(tmp_path):
+    lines = load_scene("paper_fig2").to_toml().splitlines()
+    body = "\n".join(("[scene." + ln[1:] if ln.startswith("[") and not ln.startswith("[[")
+                      else "[[scene." + ln[2:] if ln.startswith("[[") else ln) for ln in lines)
+    p = tmp_path / "inline.toml"
+    p.write_text('methods = ["closure"]\n[scene]\n' + body +
+                 '\n[[axes]]\npath = "species[1].mass"\nvalues = [1.0, 2.0]\n')
+    sw = load_sweep(p)
+    assert sw.axes[0].name == "mass_heavy" and sw.base.names == ("light", "heavy")
+    ds, _ = run_sweep(sw, tmp_path / "i.nc", engine=SerialEngine(1), progress=False)
+    np.testing.assert_allclose(ds.mass.sel(mass_heavy=2.0), [0.5, 2.0])
+
+
+def test_threads_never_oversubscribe():
+    e = PoolEngine()
+    assert e.workers * e.threads <= max(cpu_count(), e.workers)
+    e = PoolEngine(workers=1)
+    assert e.threads == cpu_count()
+
+
+def test_cli_sweep(tmp_path, capsys):
+    p = _write(tmp_path, """
+        scene = "paper_fig2"
+        methods = ["closure"]
+        [[axes]]
+        path = "collisions.restitution"
+        values = [0.4, 0.8]
+        """)
+    out = tmp_path / "o.nc"
+    assert main(["sweep", str(p), "-o", str(out), "--engine", "serial", "--no-progress"]) == 0
+    text = capsys.readouterr().out
+    assert "2 done" in text and "0 failed" in text and out.is_file()
+    assert main(["sweep", str(p), "-o", str(out), "--engine", "serial"]) == 0
+    assert "2 skipped" in capsys.readouterr().out
+    assert main(["sweep", "no_such_sweep"]) == 2
+    assert main(["sweep", "--list", "x"]) == 0
+
+
+def test_pool_matches_serial(tmp_path):
+    sw = sweep_from_dict(CLOSURE_SWEEP)
+    a, _ = run_sweep(sw, tmp_path / "a.nc", engine=SerialEngine(1), progress=False)
+    b, s = run_sweep(sw, tmp_path / "b.nc", engine=PoolEngine(workers=2), progress=False)
+    assert s.done == 20
+    np.testing.assert_array_equal(a.temperature.values, b.temperature.values)
+
+
+KILL_SWEEP = """
+name = "kill_me"
+scene = "paper_fig2"
+methods = ["grid"]
+preset = "draft"
+[[axes]]
+path = "mass_ratio"
+values = [0.2, 0.5]
+[[axes]]
+path = "collisions.restitution"
+values = [0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95]
+"""
+
+
+def test_kill_and_resume(tmp_path):
+    """SIGKILL a running sweep (process pool, whole process group) after a few points; the
+    rerun recomputes only the points that were not finished (at most the in-flight ones plus
+    those never started), never a finished one."""
+    p = _write(tmp_path, KILL_SWEEP)
+    out = tmp_path / "k.nc"
+    parts = work_folder(out)
+    env = dict(os.environ, NUMBA_CACHE_DIR=os.environ.get("NUMBA_CACHE_DIR",
+                                                          "/tmp/numba_cache"))
+    proc = subprocess.Popen([sys.executable, "-m", "kinetic", "sweep", str(p), "-o", str(out),
+                             "--workers", "2", "--no-progress"], env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    t0 = time.monotonic()
+    try:
+        while time.monotonic() - t0 < 90:
+            done = list(parts.glob("p*-grid-*.nc")) if parts.is_dir() else []
+            if len(done) >= 3 or proc.poll() is not None:
+                break
+            time.sleep(0.05)
+        os.killpg(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait()
+    finished = {f.name: f.stat().st_mtime_ns for f in parts.glob("p*-grid-*.nc")}
+    assert 0 < len(finished) < 16, "the kill should land mid-way"
+    assert not out.exists()
+    sw = load_sweep(p)
+    ds, summ = run_sweep(sw, out, engine=SerialEngine(1), progress=False)
+    assert summ.skipped == len(finished)
+    assert summ.done == 16 - len(finished) and summ.failed == 0
+    for name, mtime in finished.items():   # finished points untouched
+        assert (parts / name).stat().st_mtime_ns == mtime
+    assert np.all(ds.status.values == 0)
+
+
+def test_dask_local_cluster_identical_to_serial(tmp_path):
+    """Real dask.distributed LocalCluster (worker processes, spawn) against the serial engine:
+    identical numbers for closure and grid points."""
+    pytest.importorskip("distributed")
+    from kinetic.engines import DaskEngine
+
+    d = {"scene": "paper_fig2", "methods": ["closure", "grid"], "preset": "draft", "seed": 3,
+         "axes": [{"path": "mass_ratio", "values": [0.2, 0.5]},
+                  {"path": "collisions.restitution", "values": [0.5, 0.9]}]}
+    sw = sweep_from_dict(d)
+    ref, _ = run_sweep(sw, tmp_path / "serial.nc", engine=SerialEngine(1), progress=False)
+    eng = DaskEngine(local_workers=2, processes=True)
+    try:
+        assert eng.workers == 2 and eng.workers * eng.threads <= max(2, cpu_count())
+        got, summ = run_sweep(sw, tmp_path / "dask.nc", engine=eng, progress=False)
+    finally:
+        eng.close()
+    assert summ.done == 8 and summ.failed == 0
+    for v in ("temperature", "temperature_ratio", "a2", "a3", "cooling_rate",
+              "temperature_stderr", "speed_pdf"):
+        np.testing.assert_array_equal(got[v].values, ref[v].values, err_msg=v)
