@@ -195,7 +195,7 @@ path = "mass_ratio"
 values = [0.2, 0.5]
 [[axes]]
 path = "collisions.restitution"
-values = [0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95]
+values = [0.4, 0.6, 0.8, 0.95]
 """
 
 
@@ -216,27 +216,25 @@ def test_kill_and_resume(tmp_path):
     try:
         while time.monotonic() - t0 < 90:
             done = list(parts.glob("p*-grid-*.nc")) if parts.is_dir() else []
-            if len(done) >= 3 or proc.poll() is not None:
+            if len(done) >= 2 or proc.poll() is not None:
                 break
             time.sleep(0.05)
         os.killpg(proc.pid, signal.SIGKILL)
     finally:
         proc.wait()
     finished = {f.name: f.stat().st_mtime_ns for f in parts.glob("p*-grid-*.nc")}
-    assert 0 < len(finished) < 16, "the kill should land mid-way"
+    assert 0 < len(finished) < 8, "the kill should land mid-way"
     assert not out.exists()
     sw = load_sweep(p)
     ds, summ = run_sweep(sw, out, engine=SerialEngine(1), progress=False)
     assert summ.skipped == len(finished)
-    assert summ.done == 16 - len(finished) and summ.failed == 0
+    assert summ.done == 8 - len(finished) and summ.failed == 0
     for name, mtime in finished.items():   # finished points untouched
         assert (parts / name).stat().st_mtime_ns == mtime
     assert np.all(ds.status.values == 0)
 
 
-def test_dask_local_cluster_identical_to_serial(tmp_path):
-    """Real dask.distributed LocalCluster (worker processes, spawn) against the serial engine:
-    identical numbers for closure and grid points."""
+def _dask_vs_serial(tmp_path, processes):
     pytest.importorskip("distributed")
     from kinetic.engines import DaskEngine
 
@@ -245,7 +243,7 @@ def test_dask_local_cluster_identical_to_serial(tmp_path):
                   {"path": "collisions.restitution", "values": [0.5, 0.9]}]}
     sw = sweep_from_dict(d)
     ref, _ = run_sweep(sw, tmp_path / "serial.nc", engine=SerialEngine(1), progress=False)
-    eng = DaskEngine(local_workers=2, processes=True)
+    eng = DaskEngine(local_workers=2, processes=processes)
     try:
         assert eng.workers == 2 and eng.workers * eng.threads <= max(2, cpu_count())
         got, summ = run_sweep(sw, tmp_path / "dask.nc", engine=eng, progress=False)
@@ -255,3 +253,15 @@ def test_dask_local_cluster_identical_to_serial(tmp_path):
     for v in ("temperature", "temperature_ratio", "a2", "a3", "cooling_rate",
               "temperature_stderr", "speed_pdf"):
         np.testing.assert_array_equal(got[v].values, ref[v].values, err_msg=v)
+
+
+def test_dask_local_cluster_identical_to_serial(tmp_path):
+    """Real dask.distributed LocalCluster (workers as threads of this process, fast) against
+    the serial engine: identical numbers for closure and grid points."""
+    _dask_vs_serial(tmp_path, processes=False)
+
+
+@pytest.mark.slow
+def test_dask_local_cluster_processes_identical_to_serial(tmp_path):
+    """The same with worker processes (the nanny spawns them), as users run it."""
+    _dask_vs_serial(tmp_path, processes=True)
