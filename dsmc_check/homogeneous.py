@@ -96,6 +96,8 @@ def build_system(dimension, masses, diameters, densities, restitution, friction,
     ns = m.size
     x = n / n.sum()
     counts = np.maximum(2, np.rint(x * particles)).astype(np.int64)
+    if counts.max() >= 2 ** 32:
+        raise ValueError(f"particles = {particles}: at most 2^32 - 1 per species")
     offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
     volume = float(counts.sum() / n.sum())
     var = np.where(beta > 0, diff / np.where(beta > 0, beta, 1.0), 0.0)

@@ -137,6 +137,78 @@ def rng_normal(rs, ki, wi, fi):
 
 
 @njit(**JIT_INLINE)
+def _xo_next(s0, s1, s2, s3):
+    """xoshiro256** step on a state held in local variables (kept in registers by LLVM, unlike
+    the array ``rs``): returns ``(bits, s0, s1, s2, s3)``; same sequence as :func:`rng_next`."""
+    x = s1 * np.uint64(5)
+    x = (x << np.uint64(7)) | (x >> np.uint64(57))
+    result = x * np.uint64(9)
+    t = s1 << np.uint64(17)
+    s2 ^= s0
+    s3 ^= s1
+    s1 ^= s2
+    s0 ^= s3
+    s2 ^= t
+    s3 = (s3 << np.uint64(45)) | (s3 >> np.uint64(19))
+    return result, s0, s1, s2, s3
+
+
+@njit(**JIT_INLINE)
+def _xo_uniform(s0, s1, s2, s3):
+    """Uniform on [0, 1) (53 bits) from a register state: ``(u, s0, s1, s2, s3)``."""
+    r, s0, s1, s2, s3 = _xo_next(s0, s1, s2, s3)
+    return float(r >> np.uint64(11)) * (1.0 / 9007199254740992.0), s0, s1, s2, s3
+
+
+@njit(**JIT_INLINE)
+def _xo_below(r32, n, s0, s1, s2, s3):
+    """Exactly uniform integer in [0, n) (1 <= n < 2^32) from the 32 random bits ``r32``
+    (uint64 below 2^32) by Lemire's multiply-and-reject method (ACM TOMACS 29 (2019) 3);
+    fresh 32-bit words are drawn only on the rare rejection (probability < n / 2^32).
+    Returns ``(k, s0, s1, s2, s3)``."""
+    nn = np.uint64(n)
+    m = r32 * nn
+    lo = m & np.uint64(0xFFFFFFFF)
+    if lo < nn:
+        thr = (np.uint64(0x100000000) - nn) % nn
+        while lo < thr:
+            r, s0, s1, s2, s3 = _xo_next(s0, s1, s2, s3)
+            m = (r >> np.uint64(32)) * nn
+            lo = m & np.uint64(0xFFFFFFFF)
+    return np.int64(m >> np.uint64(32)), s0, s1, s2, s3
+
+
+@njit(**JIT_INLINE)
+def _xo_normal(s0, s1, s2, s3, ki, wi, fi):
+    """Standard normal from a register state: same ziggurat as :func:`rng_normal` (same
+    sequence for the same state); returns ``(z, s0, s1, s2, s3)``."""
+    tail = False
+    neg = False
+    while True:
+        if tail:
+            u, s0, s1, s2, s3 = _xo_uniform(s0, s1, s2, s3)
+            xx = -math.log(1.0 - u) / _ZIG_R
+            u, s0, s1, s2, s3 = _xo_uniform(s0, s1, s2, s3)
+            yy = -math.log(1.0 - u)
+            if yy + yy > xx * xx:
+                return (-(_ZIG_R + xx) if neg else _ZIG_R + xx), s0, s1, s2, s3
+            continue
+        r, s0, s1, s2, s3 = _xo_next(s0, s1, s2, s3)
+        idx = np.int64(r & np.uint64(0xFF))
+        neg = ((r >> np.uint64(8)) & np.uint64(1)) != np.uint64(0)
+        rabs = np.int64(r >> np.uint64(12))
+        x = rabs * wi[idx]
+        if rabs < ki[idx]:
+            return (-x if neg else x), s0, s1, s2, s3
+        if idx == 0:
+            tail = True
+            continue
+        u, s0, s1, s2, s3 = _xo_uniform(s0, s1, s2, s3)
+        if fi[idx] + u * (fi[idx + 1] - fi[idx]) < math.exp(-0.5 * x * x):
+            return (-x if neg else x), s0, s1, s2, s3
+
+
+@njit(**JIT_INLINE)
 def ou_advance(state, a, t, beta, var, diff, mass, rs, ki, wi, fi):
     """Advance particle ``a`` from its last-update time ``state[a, d]`` to ``t`` exactly.
 
@@ -248,13 +320,25 @@ def event_loop(t, t_end, state, offsets, masses, beta, var, diff,
     candidates arrive at the majorant rate ``R = sum_p P_p K_p g_max,p`` with
     ``P_p = N_i N_j`` (``N_i (N_i - 1)/2`` for ``i = j``) pairs and ``K_p = sigma_ij^(d-1) B_1 / V``
     (1/(length * time) per unit relative speed); the type is drawn with probability
-    ``R_p / R``, the pair uniformly within the type, both particles are advanced exactly
-    (:func:`ou_advance`) to the candidate time and the collision is accepted with probability
-    ``|g| / g_max,p``.  This is exact as long as ``|g| <= g_max,p``; a candidate with
-    ``|g| > g_max,p`` (a majorant exceedance, counted in ``n_exceed``) is accepted with
-    probability 1 and ``g_max,p`` is raised to ``gmax_growth |g|`` from then on (the bound may
-    depend on the past, so raising it is itself unbiased; only the exceeding candidate itself is
-    under-weighted).  The candidate gap pending at ``t_end`` is discarded (memorylessness).
+    ``R_p / R``, the pair uniformly within the type, and the candidate is accepted if
+    ``U g_max,p < |g(t)|`` (U uniform), ``g(t)`` the relative velocity at the candidate time.
+
+    Both particles are advanced exactly to t (:func:`ou_advance`, inlined) for every candidate.
+    (Measured and not kept: an early rejection that skips the bath noise when
+    ``U g_max >= |e_a v_a - e_b v_b| + 9 S``, S the noise standard deviation, rejected only about
+    half of the candidates on the default scene, because particles touched less often carry
+    more noise, and was slower than drawing the noise, its 50/50 branch being mispredicted.)
+
+    Speed (per candidate, 2-core Xeon development machine): the xoshiro256** state is held in
+    local variables (registers) inside the loop and written back to ``rs`` at the end (the same
+    sequence as :func:`rng_next`); the pair type is found branch-free; both members come from
+    one 64-bit word, 32 bits each, exactly uniform by Lemire's multiply-and-reject method.
+
+    Majorant exceedance: a candidate with ``|g| > g_max,p`` (counted in ``n_exceed``)
+    is accepted with probability 1 and ``g_max,p`` is raised to ``gmax_growth |g|`` from then on
+    (the bound may depend on the past, so raising it is itself unbiased; only the exceeding
+    candidate itself is under-weighted).  The candidate gap pending at ``t_end`` is discarded
+    (memorylessness).
 
     Accumulators (updated in place): ``e_coll[i]``, ``e_bath[i]`` energy change of species i by
     collisions / by the bath, ``w4_coll[i]`` change of ``sum |v|^4`` by collisions (v^4 balance,
@@ -269,39 +353,73 @@ def event_loop(t, t_end, state, offsets, masses, beta, var, diff,
     q = np.empty(d)
     if rtot <= 0.0:
         return t_end
+    s0 = rs[0]
+    s1 = rs[1]
+    s2 = rs[2]
+    s3 = rs[3]
+    mask32 = np.uint64(0xFFFFFFFF)
     while True:
-        t = t + rng_exponential(rs) / rtot
+        u, s0, s1, s2, s3 = _xo_uniform(s0, s1, s2, s3)
+        t = t - math.log(1.0 - u) / rtot
         if t >= t_end:
-            return t_end
-        # pair type
+            break
+        # pair type, branch-free (the loop exit of a linear search is mispredicted often)
+        u, s0, s1, s2, s3 = _xo_uniform(s0, s1, s2, s3)
+        x = u * rtot
         p = 0
-        if npt > 1:
-            x = rng_uniform(rs) * rtot
-            while p < npt - 1 and x >= cum[p]:
-                p += 1
+        for k in range(npt - 1):
+            p += x >= cum[k]
         i = pair_i[p]
         j = pair_j[p]
         oi = offsets[i]
-        ni = offsets[i + 1] - oi
-        a = min(int(rng_uniform(rs) * ni), ni - 1)
-        if i == j:
-            b = min(int(rng_uniform(rs) * (ni - 1)), ni - 2)
-            if b >= a:
-                b += 1
-            b += oi
-        else:
-            oj = offsets[j]
-            nj = offsets[j + 1] - oj
-            b = oj + min(int(rng_uniform(rs) * nj), nj - 1)
+        oj = offsets[j]
+        same = np.int64(i == j)
+        # both members from one 64-bit word (32 bits each, exact by Lemire's method); for
+        # i == j the second is drawn among the other N_i - 1 particles, branch-free
+        r, s0, s1, s2, s3 = _xo_next(s0, s1, s2, s3)
+        a, s0, s1, s2, s3 = _xo_below(r >> np.uint64(32), offsets[i + 1] - oi, s0, s1, s2, s3)
+        b, s0, s1, s2, s3 = _xo_below(r & mask32, offsets[j + 1] - oj - same, s0, s1, s2, s3)
+        b += oj + same * np.int64(b >= a)
         a += oi
         n_cand[p] += 1
-        e_bath[i] += ou_advance(state, a, t, beta[i], var[i], diff[i], masses[i], rs, ki, wi, fi)
-        e_bath[j] += ou_advance(state, b, t, beta[j], var[j], diff[j], masses[j], rs, ki, wi, fi)
+        # advance both particles to t with the exact OU propagator (ou_advance)
+        dta = t - state[a, d]
+        dtb = t - state[b, d]
+        if beta[i] > 0.0:
+            ea = math.exp(-beta[i] * dta)
+            sda = math.sqrt(var[i] * max(0.0, 1.0 - ea * ea))
+        else:
+            ea = 1.0
+            sda = math.sqrt(2.0 * diff[i] * dta)
+        if beta[j] > 0.0:
+            eb = math.exp(-beta[j] * dtb)
+            sdb = math.sqrt(var[j] * max(0.0, 1.0 - eb * eb))
+        else:
+            eb = 1.0
+            sdb = math.sqrt(2.0 * diff[j] * dtb)
+        dea = 0.0
+        deb = 0.0
         g2 = 0.0
         for c in range(d):
-            gc = state[a, c] - state[b, c]
+            va0 = state[a, c]
+            vb0 = state[b, c]
+            za, s0, s1, s2, s3 = _xo_normal(s0, s1, s2, s3, ki, wi, fi)
+            zb, s0, s1, s2, s3 = _xo_normal(s0, s1, s2, s3, ki, wi, fi)
+            va1 = ea * va0 + sda * za
+            vb1 = eb * vb0 + sdb * zb
+            state[a, c] = va1
+            state[b, c] = vb1
+            dea += va1 * va1 - va0 * va0
+            deb += vb1 * vb1 - vb0 * vb0
+            gc = va1 - vb1
             g[c] = gc
             g2 += gc * gc
+        state[a, d] = t
+        state[b, d] = t
+        mi = masses[i]
+        mj = masses[j]
+        e_bath[i] += 0.5 * mi * dea
+        e_bath[j] += 0.5 * mj * deb
         gn = math.sqrt(g2)
         if gn > gmax_seen[p]:
             gmax_seen[p] = gn
@@ -311,13 +429,14 @@ def event_loop(t, t_end, state, offsets, masses, beta, var, diff,
             rtot = _pair_rates(npairs, kpair, gmax, cum)
             accept = True
         else:
-            accept = rng_uniform(rs) * gmax[p] < gn
+            u, s0, s1, s2, s3 = _xo_uniform(s0, s1, s2, s3)
+            accept = u * gmax[p] < gn
         if accept:
-            u1 = rng_uniform(rs)
-            u2 = rng_uniform(rs) if d == 3 else 0.0
+            u1, s0, s1, s2, s3 = _xo_uniform(s0, s1, s2, s3)
+            u2 = 0.0
+            if d == 3:
+                u2, s0, s1, s2, s3 = _xo_uniform(s0, s1, s2, s3)
             impact_vector(g, gn, u1, u2, q)
-            mi = masses[i]
-            mj = masses[j]
             mu_ij = mi / (mi + mj)
             a0, a1, b0, b1 = collide(state, a, b, q, alpha_p[p], mu_ij, 1.0 - mu_ij)
             e_coll[i] += 0.5 * mi * (a1 - a0)
@@ -325,6 +444,11 @@ def event_loop(t, t_end, state, offsets, masses, beta, var, diff,
             w4_coll[i] += a1 * a1 - a0 * a0
             w4_coll[j] += b1 * b1 - b0 * b0
             n_coll[p] += 1
+    rs[0] = s0
+    rs[1] = s1
+    rs[2] = s2
+    rs[3] = s3
+    return t_end
 
 
 @njit(**JIT_OPTIONS)

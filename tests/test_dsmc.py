@@ -123,6 +123,57 @@ def test_in_kernel_random_numbers():
     assert np.array_equal(u, _draw(K.rng_uniform, n))
 
 
+def test_register_rng_matches_array_rng_and_exact_integers():
+    """The event loop's register-state generator gives the same sequence as rng_next /
+    rng_normal, and Lemire's integers are uniform on [0, n) (chi^2 over the n cells)."""
+    from numba import njit
+    from scipy import stats
+
+    tabs = K.ziggurat_tables()
+
+    @njit
+    def reg(rs, n, ki, wi, fi):
+        s0, s1, s2, s3 = rs[0], rs[1], rs[2], rs[3]
+        out = np.empty(2 * n)
+        for k in range(n):
+            r, s0, s1, s2, s3 = K._xo_next(s0, s1, s2, s3)
+            out[2 * k] = float(r >> np.uint64(11))
+            z, s0, s1, s2, s3 = K._xo_normal(s0, s1, s2, s3, ki, wi, fi)
+            out[2 * k + 1] = z
+        return out
+
+    @njit
+    def arr(rs, n, ki, wi, fi):
+        out = np.empty(2 * n)
+        for k in range(n):
+            out[2 * k] = float(K.rng_next(rs) >> np.uint64(11))
+            out[2 * k + 1] = K.rng_normal(rs, ki, wi, fi)
+        return out
+
+    n = 50_000
+    x = reg(K.seed_state(np.random.SeedSequence(4)), n, *tabs)
+    y = arr(K.seed_state(np.random.SeedSequence(4)), n, *tabs)
+    assert np.array_equal(x, y)
+
+    @njit
+    def ints(rs, n, m):
+        s0, s1, s2, s3 = rs[0], rs[1], rs[2], rs[3]
+        out = np.empty(n, dtype=np.int64)
+        for k in range(n):
+            r, s0, s1, s2, s3 = K._xo_next(s0, s1, s2, s3)
+            out[k], s0, s1, s2, s3 = K._xo_below(r >> np.uint64(32), m, s0, s1, s2, s3)
+        return out
+
+    for m in (1, 2, 7, 1000, 3_000_000_000):
+        v = ints(K.seed_state(np.random.SeedSequence(m)), 200_000, m)
+        assert v.min() >= 0 and v.max() < m
+        if 1 < m <= 1000:
+            counts = np.bincount(v, minlength=m)
+            assert stats.chisquare(counts).pvalue > 1e-4, m
+    v = ints(K.seed_state(np.random.SeedSequence(5)), 200_000, 3_000_000_000)
+    assert stats.kstest(v / 3e9, "uniform").pvalue > 1e-4
+
+
 def test_event_loop_conserves_momentum_without_bath():
     sc = _two_species(alpha=0.3, recipe="none", m=(1.0, 7.0))
     system = H.system_from_scene(sc, 400)

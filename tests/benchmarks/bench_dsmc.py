@@ -43,18 +43,30 @@ def main(quick: bool = False):
     print(f"compile: first call with a cold cache {cold:.1f} s, with a warm cache {warm:.1f} s "
           f"(import + tiny run)")
 
-    # 2. throughput
+    # 2. throughput: several runs after a warm-up; wall time and this thread's CPU time (the
+    # CPU figure is the per-core throughput when other processes share the machine)
     n = 100_000
     system = H.system_from_scene(sc, n)
     t0 = H._initial_temperatures(sc)
     H.simulate(system, 2 * tau, 2 * tau, 0, t0)
-    rec = H.simulate(system, (50 if quick else 200) * tau, 2 * tau, 1, t0)
-    ncoll = int(rec["n_coll"].sum())
-    ncand = int(rec["n_cand"].sum())
-    print(f"throughput (N = {n}, one core): {ncoll / rec['wall']:.3g} inelastic collisions/s, "
-          f"{ncand / rec['wall']:.3g} candidates/s ({ncand / ncoll:.2f} candidates per "
-          f"collision), {ncoll} collisions in {rec['wall']:.2f} s; majorant exceedances "
-          f"{int(rec['n_exceed'].sum())}")
+    wall_r, cpu_r = [], []
+    ncoll = ncand = nexc = 0
+    for k in range(3 if quick else 7):
+        c0 = time.thread_time()
+        rec = H.simulate(system, (20 if quick else 50) * tau, 2 * tau, 1 + k, t0)
+        cpu = time.thread_time() - c0
+        nc = int(rec["n_coll"].sum())
+        wall_r.append(nc / rec["wall"])
+        cpu_r.append(nc / cpu)
+        ncoll += nc
+        ncand += int(rec["n_cand"].sum())
+        nexc += int(rec["n_exceed"].sum())
+    for name, r in (("wall", wall_r), ("cpu", cpu_r)):
+        print(f"throughput (N = {n}, one core, {len(r)} runs, {name} time): median "
+              f"{np.median(r):.3g}, min {np.min(r):.3g}, max {np.max(r):.3g} inelastic "
+              f"collisions/s")
+    print(f"  {ncand / ncoll:.2f} candidates per collision, {ncoll} collisions; majorant "
+          f"exceedances {nexc}")
 
     # 3. default run
     t = time.perf_counter()
