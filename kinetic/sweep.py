@@ -32,8 +32,9 @@ among species/c_bin/w_bin/c_tail, uncertainties harmonised as in :mod:`kinetic.c
 
 Crash safety: every (point, method) task writes its own netCDF file atomically into the work
 folder ``<output>.parts/`` as soon as it finishes; the file name carries a hash of the task
-(scene, method, preset, seed, DSMC settings), so a rerun skips exactly the finished tasks and
-recomputes changed ones.  A failed task is recorded (status 2 and the message) and the sweep goes
+(scene, method, preset, seed, DSMC settings, package version), so a rerun skips exactly the
+finished tasks and recomputes changed ones.  The git commit is not part of the hash (a resume
+across a code change keeps the finished points; each point file records its ``git_commit``).  A failed task is recorded (status 2 and the message) and the sweep goes
 on; ``--retry-failed`` recomputes failed tasks.
 """
 from __future__ import annotations
@@ -285,7 +286,8 @@ def load_sweep(path_or_name, overrides: dict | None = None) -> Sweep:
 
 # ------------------------------------------------------------------------------- tasks
 def _task_key(scene_json, method, preset, seed, dsmc) -> str:
-    spec = {"scene": json.loads(scene_json), "method": method}
+    from . import __version__
+    spec = {"scene": json.loads(scene_json), "method": method, "version": __version__}
     if method == "grid":
         spec["preset"] = preset
     if method == "dsmc":
