@@ -120,10 +120,12 @@ class TestInterpolation:
         g = self.grid()
         rng = np.random.default_rng(5)
         v = g.nodes
-        for u in (-0.5 * v ** 2 + 0.1 * rng.normal(size=self.n),   # mode 0
-                  -2.0 * v + 0.001 * v ** 2,                     # mode 1
-                  -v + 0.2 * v ** 2):                            # mode 2
+        bulk = v < v[-4]
+        for want, u in ((0, -0.5 * v ** 2 + 0.1 * rng.normal(size=self.n) * bulk),
+                        (1, -2.0 * v + 0.001 * v ** 2),
+                        (2, -v + 0.2 * v ** 2)):
             up, mode = pad_log(u)
+            assert mode == want
             for x in np.concatenate([rng.uniform(-0.5, self.n + 3.0, 100), [-0.5, 0.0]]):
                 val, b, w0, w1, w2, w3 = _interp(up, self.n, mode, x)
                 ref = g.log_f(u, np.array([(x + 0.5) * g.h]))[0]
@@ -288,6 +290,31 @@ def test_elastic_maxwellians_fixed_point(d, T):
     assert max(np.max(np.abs(q) / (n_ * np.exp(ui))) for q, n_, ui in zip(Q, nu, u)) > 1e-3
 
 
+@pytest.mark.parametrize("name,tol", [("paper_default", 5e-3), ("spheres_3d", 5e-3),
+                                      ("inelastic_alpha02_mass10", 2e-2)])
+def test_unnormalised_gain_conserves_mass(name, tol):
+    """The mass-fixing factor rho_ij = sum V nu f / sum V G of each pair is 1 up to the
+    quadrature error: rho hides any constant-factor error in the gain (e.g. the 1/alpha^2 of
+    the restituting Jacobian), so it must be checked directly."""
+    from kinetic.kernels.collision import gain_pair
+    scene = load_scene(name)
+    T = [0.15, 0.3]
+    grids = grids_for(scene, T, 16)
+    op = CollisionOperator(scene, grids, Resolution(4, 7.0, 12, 6, 8))
+    u = [g.maxwellian_log(n, m, t) + 0.2 * np.sin(3 * g.nodes / g.v_max)
+         for g, n, m, t in zip(grids, scene.densities, scene.masses, T)]
+    for p in op.pairs:
+        gi, gj = grids[p.i], grids[p.j]
+        nu = (p.K * p.partner.W * np.exp(op.partner_log_f(u, p))).sum(1)
+        G = np.zeros(gi.points)
+        z = np.zeros((1, 1))
+        gain_pair(u[p.i], gi.h, u[p.j], gj.h, gi.nodes, p.partner.w, p.partner.W,
+                  p.angle.cos, p.angle.sin, p.angle.W, p.impact.sx, p.impact.sy, p.impact.sz,
+                  p.impact.W, p.ki, p.kj, p.coef, False, G, z, z)
+        rho = gi.weights @ (nu * np.exp(u[p.i])) / (gi.weights @ G)
+        assert abs(rho - 1.0) < tol, (p.i, p.j, rho)
+
+
 def test_one_species_builds_one_pair():
     scene = load_scene("one_species_white_noise")
     grids = grids_for(scene, [1.0], 12)
@@ -362,8 +389,8 @@ def test_fp_point_values(d, m, beta):
     fp = FokkerPlanck(g, beta, D)
     uM = g.maxwellian_log(1.0, m, Tb)
     out, _ = fp.evaluate(uM)
-    scale = D * np.exp(uM).max() / g.h ** 2
-    assert np.abs(out).max() < 1e-13 * scale
+    node_scale = np.exp(uM) * (D / g.h ** 2 + beta * d)      # pointwise, tail nodes included
+    assert np.max(np.abs(out) / node_scale) < 1e-12
     rng = np.random.default_rng(12)
     for _ in range(3):
         u = uM + 0.3 * rng.normal(size=g.points)
@@ -389,8 +416,34 @@ def test_fp_gaussian_analytic(d, m, beta):
             exact = (beta * (d - m * v ** 2 / T) + D * ((m * v / T) ** 2 - d * m / T)) * f
             bulk = v < 4.0 * np.sqrt(2 * T / m)
             errs.append(np.abs(out - exact)[bulk].max() / np.abs(exact).max())
+            # pointwise relative, every node (the conservative correction is a uniform
+            # relative shift of the order of the weights' error)
+            rel = np.abs(out - exact) / (f * (D * m / T * (1 + m * v ** 2 / T) + beta * d))
+            assert rel.max() < (1e-3 if N == 32 else 1e-2)
         assert errs[1] < 1e-3
         assert errs[1] < errs[0] / 12.0 or errs[1] < 1e-12, errs
+
+
+@pytest.mark.parametrize("d", [2, 3])
+def test_fp_non_gaussian_analytic(d):
+    """u = ln f = -a v^2 + b cos v (not reproduced exactly by the differences): the point
+    values converge at fourth order to the analytic
+    FP f / f = D (u'' + u'^2 + (d-1) u'/v) + beta (d + v u') in the bulk."""
+    m, beta, Tb = 1.0, 0.2, 1.0
+    D = beta * Tb / m
+    a, b = 0.4, 0.3
+    errs = []
+    for N in (24, 48):
+        g = RadialGrid(d, N, 1.0, 7.0)
+        v = g.nodes
+        u = -a * v ** 2 + b * np.cos(v)
+        u1, u2 = -2 * a * v - b * np.sin(v), -2 * a - b * np.cos(v)
+        exact = (D * (u2 + u1 ** 2 + (d - 1) * u1 / v) + beta * (d + v * u1)) * np.exp(u)
+        out, _ = FokkerPlanck(g, beta, D).evaluate(u)
+        bulk = v < 3.0
+        errs.append(np.abs(out - exact)[bulk].max() / np.abs(exact).max())
+    assert errs[1] < 1e-4
+    assert errs[1] < errs[0] / 10.0, errs
 
 
 @pytest.mark.parametrize("d", [2, 3])
