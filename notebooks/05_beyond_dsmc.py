@@ -166,9 +166,10 @@ for (t, k), cv in tails.items():
     col = ("C0", "C3")[k]
     lab = f"$\\tau_b$ = {t:g}, {sols[t].species.values[k]}"
     axes[0].semilogy(cv["c"], np.exp(-cv["phi"]), styles[t], color=col, label=lab)
-    axes[1].plot(cv["c"], cv["bp"], styles[t], color=col, lw=2, label=f"$b'$ grid, {lab}")
-    axes[1].plot(cv["c"], cv["bp_wkb"], styles[t], color="k", lw=0.8)
-    axes[1].plot(cv["c"], cv["b"], styles[t], color=col, lw=0.8, alpha=0.6)
+    e = slice(0, -2)          # one-sided differences at the grid's end: drop the last nodes
+    axes[1].plot(cv["c"][e], cv["bp"][e], styles[t], color=col, lw=2, label=f"$b'$ grid, {lab}")
+    axes[1].plot(cv["c"][e], cv["bp_wkb"][e], styles[t], color="k", lw=0.8)
+    axes[1].plot(cv["c"][e], cv["b"][e], styles[t], color=col, lw=0.8, alpha=0.6)
 axes[0].axhline(1e-20, color="0.5", lw=0.8)
 axes[0].axhspan(1e-6, 1, color="y", alpha=0.15, label="reach of a DSMC histogram")
 axes[0].set_ylim(1e-26, 2)
