@@ -147,13 +147,14 @@ class GridSolution:
     u: list
     result: object
     moments: list
+    op_rho: dict
 
 
 def _solve_on(scene, grids, op, fp, u0, tol, progress=None, picard_steps=0, dt0=None):
     solver = SteadySolver(op, fp, grids, scene.densities, progress=progress)
     r = solver.solve(u0, tol=tol, picard_steps=picard_steps, dt0=dt0)
     mom = [dg.moments(g, ui, m) for g, ui, m in zip(grids, r.u, scene.masses)]
-    return GridSolution(grids, r.u, r, mom)
+    return GridSolution(grids, r.u, r, mom, dict(op.rho))
 
 
 def _scalars(scene, sol: GridSolution) -> dict:
@@ -366,6 +367,7 @@ def _solve(scene, preset="standard", progress=None, **overrides):
         "closure_temperature": json.dumps(np.asarray(closure.temperature).tolist()),
         "newton_steps": json.dumps([s.result.newton_steps for s in sols]),
         "error_budget": json.dumps(budget),
+        "gain_mass_factor_max_deviation": float(max(abs(r - 1.0) for r in fine.op_rho.values())),
     })
     return ds
 

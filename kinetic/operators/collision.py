@@ -10,10 +10,11 @@ interpolation) and the loss evaluated on exactly the same quadrature samples, so
 elastic collisions and Maxwellians at a common temperature gain and loss cancel sample by sample
 (the elastic Maxwellian is an exact discrete fixed point). The scalar
 
-    rho_ij = sum_a V_a nu_ij(v_a) f_i(v_a) / sum_a V_a G_ij(v_a)
+    rho_ij = sum_a W_a nu_ij(v_a) f_i(v_a) / sum_a W_a G_ij(v_a)      (W_a: RadialGrid.weights)
 
 (equal to 1 up to the quadrature error) makes every pair conserve the number of particles of
-species i exactly: sum_a V_a J_ij(v_a) = 0 to round-off.
+species i exactly: sum_a W_a J_ij(v_a) = 0 to round-off. ``rho`` (per pair, last evaluation) is
+kept as a diagnostic: |rho - 1| is the gain quadrature's mass error.
 
 Only the pairs a scene has are built: one species -> no cross term. The operator returns the
 Jacobian with respect to u = log f, which the Newton phase of the steady solver uses.
@@ -33,7 +34,7 @@ class Resolution:
 
     partner: int = 4        # partner-speed Gauss-Legendre points per panel of one thermal speed
     partner_range: float = 7.0   # partner speeds up to this many thermal speeds
-    angles: int = 24        # relative-angle points (lattice in 2D, Gauss-Legendre in mu in 3D)
+    angles: int = 24        # relative-angle points (periodised shifted lattice in theta)
     impact: int = 4         # Gauss-Legendre points per impact piece (2 pieces, 2 sides in 2D)
     azimuths: int = 8       # impact azimuths (3D only)
 
@@ -94,6 +95,7 @@ class CollisionOperator:
         S = scene.n_species
         self.pairs = [_Pair(i, j, scene, self.grids, res, shift) for i in range(S) for j in range(S)]
         self.calls = 0
+        self.rho = {}
 
     def partner_log_f(self, u, pair):
         j = pair.j
@@ -131,6 +133,7 @@ class CollisionOperator:
             Lm = V @ loss
             Gm = V @ G
             rho = Lm / Gm
+            self.rho[(i, j)] = float(rho)
             Q[i] += rho * G - loss
             nu[i] += nu_ij
             if jac:

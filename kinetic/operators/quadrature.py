@@ -73,8 +73,6 @@ class PartnerRule:
             else:
                 k = len(edges) - 2
                 e = np.sort(np.append(edges, 0.5 * (edges[k] + edges[k + 1])))
-                if np.min(np.abs(edges - v)) <= 1e-9 * scale and edges[0] < v < edges[-1]:
-                    pass
             w, W = rule(e)
             rows_w.append(w)
             rows_W.append(W)
