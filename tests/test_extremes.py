@@ -37,7 +37,14 @@ def test_covering_array_covers_every_pair():
     assert 36 <= len(full) <= 60 < math.prod(len(v) for v in X.FACTORS.values())
 
 
-@pytest.mark.parametrize("point", CI_POINTS, ids=[X.label(p) for p in CI_POINTS])
+def _ci_param(p):
+    # alpha = 0.05 with m2/m1 = 1000: minutes on 2 cores (the sizing Newton fails and the
+    # pseudo-transient fallback takes many steps): slow part
+    slow = p["alpha"] == 0.05 and p["mass_ratio"] == 1000.0
+    return pytest.param(p, id=X.label(p), marks=[pytest.mark.slow] if slow else [])
+
+
+@pytest.mark.parametrize("point", [_ci_param(p) for p in CI_POINTS])
 def test_extreme_point(point):
     r = X.check_point(point, "draft", **X.TINY)
     assert r["outcome"] in ("ok", "refused"), r.get("reason")

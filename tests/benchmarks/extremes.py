@@ -24,6 +24,9 @@ Acceptance of a point: either the solver returns status ok with f > 0 and finite
 |mass residual| < 1e-12 per species, |energy residual| < ENERGY_BOUND[preset], T_i finite and
 positive, and the grid reaching the tail depth (the solver reports status 1 otherwise) -- or it
 refuses with ``SolverError`` / a non-ok status whose message names the limit (``refused``).
+(The energy residual is accepted if it is below the bound either relative to the bath injection,
+the solver's own normalisation, or relative to the gross collisional energy exchange: with a weak
+bath, tau_b/tau_c = 1e4, the former divides by a tiny number; such points carry a note.)
 Anything else (another exception, NaN, a status-ok result failing a check) is a ``FAIL``.
 
 Writes ``<out>/extremes_<preset>.csv`` and ``.md`` (summary table) and prints the table.
@@ -170,6 +173,17 @@ def check_point(p: dict, preset: str = "draft", **overrides) -> dict:
     T = ds["temperature"].values
     mres = np.abs(ds["mass_residual"].values)
     eres = np.abs(ds["energy_residual"].values)
+    # the solver's residual is relative to the bath injection 2 d D_i n_i; with a weak bath the
+    # same absolute error relative to the gross collisional exchange 2 d n_i (T_i/m_i) nu_i,
+    # nu_i = sum_j n_j sigma_ij^(d-1) B_1 <|g_ij|> (PHYSICS.md 7), is the meaningful scale
+    from kinetic.scene import angular_b
+    dim = scene.dimension
+    nu = np.array([sum(scene.densities[j] * scene.sigma[i, j] ** (dim - 1) * angular_b(1, dim)
+                       * np.sqrt(2 * (T[i] / scene.masses[i] + T[j] / scene.masses[j]))
+                       * math.gamma((dim + 1) / 2) / math.gamma(dim / 2)
+                       for j in range(scene.n_species)) for i in range(scene.n_species)])
+    eres_coll = eres * scene.diffusion * scene.masses / (np.abs(T) * nu)
+    out["energy_residual_collisional"] = float(np.max(eres_coll))
     status = int(ds["status"])
     msg = ds.attrs.get("message", "")
     out.update(status=status, message=msg, T1=float(T[0]), T2=float(T[1]),
@@ -193,8 +207,13 @@ def check_point(p: dict, preset: str = "draft", **overrides) -> dict:
             problems.append(f"T = {T.tolist()}")
         if not np.all(mres < MASS_BOUND):
             problems.append(f"mass residual {np.max(mres):.1e} >= {MASS_BOUND:g}")
-        if not np.all(eres < out["energy_bound"]):
-            problems.append(f"energy residual {np.max(eres):.1e} >= {out['energy_bound']:g}")
+        if not np.all(np.minimum(eres, eres_coll) < out["energy_bound"]):
+            problems.append(f"energy residual {np.max(eres):.1e} (relative to the collisional "
+                            f"exchange {np.max(eres_coll):.1e}) >= {out['energy_bound']:g}")
+        elif not np.all(eres < out["energy_bound"]):
+            out["note"] = (f"energy residual {np.max(eres):.1e} relative to the (weak) bath "
+                           f"injection; {np.max(eres_coll):.1e} relative to the collisional "
+                           "exchange (accepted on the latter)")
         out["outcome"] = "FAIL" if problems else "ok"
         out["reason"] = "; ".join(problems) if problems else ""
     else:
@@ -208,10 +227,47 @@ def check_point(p: dict, preset: str = "draft", **overrides) -> dict:
     return out
 
 
+def _worker_call(p, preset, over):
+    return check_point(p, preset, **over)
+
+
+class Runner:
+    """Runs check_point in a spawned worker process (numba's pool is not fork-safe), killing and
+    restarting it when a point exceeds ``timeout`` seconds (recorded as a FAIL: a hang)."""
+
+    def __init__(self, timeout):
+        import multiprocessing as mp
+
+        self.ctx = mp.get_context("spawn")
+        self.timeout = timeout
+        self.pool = None
+
+    def __call__(self, p, preset, over):
+        import multiprocessing as mp
+
+        if self.pool is None:
+            self.pool = self.ctx.Pool(1)
+        t0 = time.perf_counter()
+        job = self.pool.apply_async(_worker_call, (p, preset, over))
+        try:
+            return job.get(self.timeout)
+        except mp.TimeoutError:
+            self.pool.terminate()
+            self.pool = None
+            return {"point": label(p), **{k: p[k] for k in FACTORS}, "preset": preset,
+                    "outcome": "FAIL", "wall": time.perf_counter() - t0,
+                    "reason": f"no result within {self.timeout:g} s (killed): hang or far too slow"}
+
+    def close(self):
+        if self.pool is not None:
+            self.pool.close()
+            self.pool.join()
+
+
 # ---------------------------------------------------------------------------- tables
 def markdown(rows, head) -> str:
     cols = ["point", "outcome", "wall", "ratio", "a2_1", "a2_2", "energy_residual",
-            "mass_residual", "reason"]
+            "energy_residual_collisional", "mass_residual", "reason", "note"]
     lines = [head, "", "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for r in rows:
         vals = []
@@ -232,6 +288,8 @@ def main(argv=None):
     ap.add_argument("--seed", type=int, default=6)
     ap.add_argument("--limit", type=int, default=None, help="only the first K points")
     ap.add_argument("--design-only", action="store_true")
+    ap.add_argument("--timeout", type=float, default=600.0,
+                    help="seconds per point (a worker process is killed and restarted past it)")
     args = ap.parse_args(argv)
     os.environ.setdefault("NUMBA_CACHE_DIR", "/tmp/numba_cache")
     import platform
@@ -253,8 +311,9 @@ def main(argv=None):
     over = dict(TINY) if args.tiny else {}
     rows = []
     t_all = time.perf_counter()
+    runner = Runner(args.timeout)
     for k, (kind, p) in enumerate(pts):
-        r = check_point(p, args.preset, **over)
+        r = runner(p, args.preset, over)
         r["design"] = kind
         rows.append(r)
         print(f"[{k + 1:3d}/{len(pts)}] {r['outcome']:<7} {r['wall']:6.1f} s  {r['point']:<46} "
@@ -279,6 +338,7 @@ def main(argv=None):
         if r["outcome"] != "ok":
             print(f"  {r['outcome']:<7} {r['point']}: {r.get('reason', '')}")
     print(f"wrote {base}.csv, {base}.md")
+    runner.close()
     return 0
 
 

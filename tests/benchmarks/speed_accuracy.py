@@ -143,18 +143,20 @@ def errors(obs, ref):
 
 
 # ---------------------------------------------------------------------------- measurement
-def timed(fn, repeats):
-    """Warm-up call, then ``repeats`` timed calls, then one call under tracemalloc."""
+def timed(fn, repeats, slow_s):
+    """A first call under tracemalloc (peak memory; it also warms up), then ``repeats`` timed
+    calls (one only when the first took longer than ``slow_s``)."""
+    tracemalloc.start()
+    t = time.perf_counter()
     first = fn()
+    first_wall = time.perf_counter() - t
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
     walls, results = [], []
-    for _ in range(repeats):
+    for _ in range(repeats if first_wall < slow_s else 1):
         t = time.perf_counter()
         results.append(fn())
         walls.append(time.perf_counter() - t)
-    tracemalloc.start()
-    fn()
-    peak = tracemalloc.get_traced_memory()[1]
-    tracemalloc.stop()
     return first, results, walls, peak / 2 ** 20
 
 
@@ -169,7 +171,8 @@ def run_grid(scene, kw, repeats, mode):
     kw = dict(kw)
     preset = kw.pop("preset")
     try:
-        first, results, walls, peak = timed(lambda: solve(scene, preset=preset, **kw), repeats)
+        first, results, walls, peak = timed(lambda: solve(scene, preset=preset, **kw), repeats,
+                                             10.0 if mode == "small" else 60.0)
     except SolverError as exc:
         return None, {"status": -1, "message": str(exc)}
     ds = results[-1] if results else first
