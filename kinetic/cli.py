@@ -95,7 +95,8 @@ def build_parser(argv=None) -> argparse.ArgumentParser:
                 p.add_argument("--preset", default=None, help="accuracy preset (draft, standard, "
                                                               "fine)")
         elif name == "sweep":
-            p.add_argument("sweep", help="sweep TOML file or built-in name")
+            p.add_argument("sweep", nargs="?", default=None,
+                           help="sweep TOML file or built-in name")
             p.add_argument("-o", "--output", help="output netCDF file or folder")
         else:
             p.add_argument("path", help="output file to plot")

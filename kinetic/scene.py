@@ -610,10 +610,11 @@ def _builtin_dir():
 
 
 def builtin_scenes() -> dict[str, str]:
-    """Built-in scene names mapped to their one-line descriptions (kinetic/scenes/*.toml)."""
+    """Built-in scene names mapped to their one-line descriptions (kinetic/scenes/*.toml;
+    files whose name contains "sweep" are built-in sweeps, not scenes)."""
     out = {}
     for entry in sorted(_builtin_dir().iterdir(), key=lambda e: e.name):
-        if entry.name.endswith(".toml"):
+        if entry.name.endswith(".toml") and "sweep" not in entry.name:
             try:
                 desc = tomllib.loads(entry.read_text(encoding="utf-8")).get("description", "")
             except tomllib.TOMLDecodeError:

@@ -63,7 +63,7 @@ from kinetic.scene import load_scene
 from kinetic.solver import solve
 
 HERE = Path.cwd() if Path.cwd().name == "notebooks" else Path.cwd() / "notebooks"
-FIG_DIR = HERE / "figures"
+FIG_DIR = Path(os.environ.get("KINETIC_FIGURE_DIR", HERE / "figures"))  # tests redirect it
 FIG_DIR.mkdir(parents=True, exist_ok=True)
 t_start = time.perf_counter()
 base = load_scene("paper_default").with_field("collisions.restitution", 0.2)

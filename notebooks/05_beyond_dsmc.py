@@ -67,7 +67,7 @@ from kinetic.scene import angular_b, load_scene
 from kinetic.solver import solve
 
 HERE = Path.cwd() if Path.cwd().name == "notebooks" else Path.cwd() / "notebooks"
-FIG_DIR = HERE / "figures"
+FIG_DIR = Path(os.environ.get("KINETIC_FIGURE_DIR", HERE / "figures"))  # tests redirect it
 FIG_DIR.mkdir(parents=True, exist_ok=True)
 t_start = time.perf_counter()
 base = load_scene("paper_default").with_field("collisions.restitution", 0.2)
@@ -121,7 +121,7 @@ for t, ds in sols.items():
 # %%
 front_csv = None
 for mode in ("full", "small"):
-    p = FIG_DIR / f"speed_accuracy_{mode}.csv"
+    p = HERE / "figures" / f"speed_accuracy_{mode}.csv"
     if p.exists():
         front_csv = p
         break

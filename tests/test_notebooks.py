@@ -55,12 +55,13 @@ def test_notebook_stripped_and_paired(name):
 
 
 @pytest.mark.parametrize("name", EXPECTED)
-def test_notebook_executes_small(name, monkeypatch):
+def test_notebook_executes_small(name, monkeypatch, tmp_path):
     if not _kernel_available():
         pytest.skip("jupyter stack (nbclient, ipykernel, python3 kernel spec) not available")
     from nbclient import NotebookClient
 
     monkeypatch.setenv("KINETIC_NOTEBOOK_SIZE", "small")
+    monkeypatch.setenv("KINETIC_FIGURE_DIR", str(tmp_path))  # keep the committed figures
     monkeypatch.setenv("MPLBACKEND", "Agg")
     monkeypatch.setenv("NUMBA_NUM_THREADS", os.environ.get("NUMBA_NUM_THREADS", "1"))
     monkeypatch.setenv("NUMBA_CACHE_DIR", os.environ.get("NUMBA_CACHE_DIR", "/tmp/numba_cache"))
@@ -75,5 +76,5 @@ def test_notebook_executes_small(name, monkeypatch):
     client.execute()
     wall = time.perf_counter() - t0
     sys.stderr.write(f"{name}: {wall:.1f} s\n")
-    figure = NB_DIR / "figures" / name.replace(".ipynb", ".png")
+    figure = tmp_path / name.replace(".ipynb", ".png")
     assert figure.exists() and figure.stat().st_mtime > time.time() - wall - 5
