@@ -47,7 +47,8 @@ def _stencil_matrix(u: np.ndarray, h: float, speeds: np.ndarray) -> np.ndarray:
 
 
 def pair_extra_points(kick: float) -> int:
-    """Extra quadrature (2 x extra partner points per panel, 2 x extra impact points) for a pair whose
+    """Extra quadrature (2 x extra partner points per panel, 2 x extra impact points, 4 x extra
+    relative angles) for a pair whose
     restituting kick factor (1 + 1/alpha) mu is large: the gain integrand then concentrates
     on grazing impacts and narrow partner ranges. 0 up to kick = 3 (alpha >= 1/2 for equal
     masses), 1 at alpha = 0.2, 3 at alpha = 0.05 (measured: the partner and impact rules were
@@ -73,7 +74,7 @@ class _Pair:
         self.partner = PartnerRule.panels(d, grids[j].thermal_speed,
                                           min(res.partner_range, grids[j].c_max),
                                           res.partner + 2 * extra, split=grids[i].nodes)
-        self.angle = AngleRule.build(d, res.angles, shift=shift)
+        self.angle = AngleRule.build(d, res.angles + 4 * extra, shift=shift)
         self.impact = ImpactRule.build(d, res.impact + 2 * extra, max(self.ki, self.kj),
                                        azimuths=res.azimuths, shift=shift)
         v = grids[i].nodes
