@@ -64,7 +64,8 @@ VARIABLES: dict[str, dict] = {
                          "units": "1"},
     "mass_residual": {"long_name": "relative mass-conservation residual", "units": "1"},
     "energy_residual": {"long_name": "relative steady-state energy-balance residual "
-                                     "(PHYSICS.md 9, v^2 moment)", "units": "1"},
+                                     "(PHYSICS.md 9, v^2 moment; relative to the larger of bath "
+                                     "injection and collisional turnover)", "units": "1"},
     "fourth_moment_residual": {"long_name": "relative steady-state v^4-moment residual "
                                             "(PHYSICS.md 9)", "units": "1"},
     "status": {"long_name": "solver status", "units": "1"},

@@ -135,10 +135,11 @@ def component_pdf(grid, u, mass, mom: Moments, edges=COMPONENT_EDGES, points=48)
 
 def collisional_moments(scene, grids, u, res):
     """sum_j int v^2 J_ij dv and sum_j int v^4 J_ij dv per species (weak form, forward
-    collisions, independent of the gain quadrature). Returns an array (S, 2)."""
+    collisions, independent of the gain quadrature), and their gross turnovers (sum of
+    |psi(v') - psi(v)|). Returns an array (S, 4)."""
     S = scene.n_species
     d = scene.dimension
-    out = np.zeros((S, 2))
+    out = np.zeros((S, 4))
     for i in range(S):
         vp, Wv = grids[i].quadrature(2)
         Fi = np.exp(grids[i].log_f(u[i], vp))
@@ -152,7 +153,7 @@ def collisional_moments(scene, grids, u, res):
             Fj = np.exp(grids[j].log_f(u[j], partner.w))
             angle = AngleRule.build(d, res.angles)
             impact = ImpactRule.build(d, res.impact, 1.0, azimuths=res.azimuths)
-            acc = np.zeros(2)
+            acc = np.zeros(4)
             weak_moments_pair(vp, Wv, Fi, partner.w, partner.W, Fj, angle.cos, angle.sin,
                               angle.W, impact.sx, impact.sy, impact.sz, impact.W,
                               (1.0 + alpha) * mu_ji, float(scene.sigma[i, j]) ** (d - 1), acc)
@@ -166,8 +167,11 @@ def balance_residuals(scene, mom_list, coll):
         sum_j int v^2 J_ij = 2 beta_i n_i <v^2> - 2 d D_i n_i,
         sum_j int v^4 J_ij = 4 beta_i n_i <v^4> - 4 (d+2) D_i n_i <v^2>,
 
-    each divided by its bath-injection term (2 d D_i n_i, resp. 4 (d+2) D_i n_i <v^2>). Also
-    returns the cooling rates zeta_i = -m_i sum_j int v^2 J_ij / (d n_i T_i)."""
+    each divided by the larger of its bath-injection term (2 d D_i n_i, resp.
+    4 (d+2) D_i n_i <v^2>) and the gross collisional turnover of the same moment (with a weak
+    bath or a trace species the collisions move far more energy than the bath injects, and the
+    quadrature error scales with that turnover). Also returns the cooling rates
+    zeta_i = -m_i sum_j int v^2 J_ij / (d n_i T_i)."""
     d = scene.dimension
     beta, D = scene.friction, scene.diffusion
     e_res, f_res, zeta = [], [], []
@@ -175,7 +179,7 @@ def balance_residuals(scene, mom_list, coll):
         n = m.density
         rhs2 = 2 * beta[i] * n * m.v2 - 2 * d * D[i] * n
         rhs4 = 4 * beta[i] * n * m.v4 - 4 * (d + 2) * D[i] * n * m.v2
-        e_res.append((coll[i, 0] - rhs2) / (2 * d * D[i] * n))
-        f_res.append((coll[i, 1] - rhs4) / (4 * (d + 2) * D[i] * n * m.v2))
+        e_res.append((coll[i, 0] - rhs2) / max(2 * d * D[i] * n, coll[i, 2]))
+        f_res.append((coll[i, 1] - rhs4) / max(4 * (d + 2) * D[i] * n * m.v2, coll[i, 3]))
         zeta.append(-scene.masses[i] * coll[i, 0] / (d * n * m.temperature))
     return np.array(e_res), np.array(f_res), np.array(zeta)

@@ -45,12 +45,15 @@ class Preset:
     points: tuple = (48, 96)
     resolution: Resolution = Resolution()
     tol: float = 1e-10
-    sizing_points: int = 32
+    sizing_points: int = 32       # 0: no sizing pass (grids sized from the start's tail)
     randomisations: int = 0
     tail_depth: float = 1e-22
+    quadrature_check: bool = True  # estimate the quadrature error with a refined rule
 
 
 PRESETS = {
+    "quick": Preset(points=(12, 16), resolution=Resolution(4, 7.0, 8, 4, 6), tol=1e-8,
+                    sizing_points=0, quadrature_check=False),
     "draft": Preset(points=(16, 24), resolution=Resolution(4, 7.0, 12, 4, 6), tol=1e-9,
                     sizing_points=16),
     "standard": Preset(points=(24, 48), resolution=Resolution(4, 7.0, 12, 6, 8), tol=1e-10,
@@ -150,9 +153,11 @@ class GridSolution:
     op_rho: dict
 
 
-def _solve_on(scene, grids, op, fp, u0, tol, progress=None, picard_steps=0, dt0=None):
+def _solve_on(scene, grids, op, fp, u0, tol, progress=None, picard_steps=0, dt0=None,
+              max_newton=40, stall=None):
     solver = SteadySolver(op, fp, grids, scene.densities, progress=progress)
-    r = solver.solve(u0, tol=tol, picard_steps=picard_steps, dt0=dt0)
+    r = solver.solve(u0, tol=tol, picard_steps=picard_steps, dt0=dt0, max_newton=max_newton,
+                     stall=stall)
     mom = [dg.moments(g, ui, m) for g, ui, m in zip(grids, r.u, scene.masses)]
     return GridSolution(grids, r.u, r, mom, dict(op.rho))
 
@@ -214,19 +219,32 @@ def _solve(scene, preset="standard", progress=None, **overrides):
             return None
         return lambda k, r: progress(stage, k, r)
 
-    # --- sizing pass
+    def robust(grids, op, fp, u_start, tol, stage):
+        """Newton from a rough start; pseudo-transient continuation if it stalls."""
+        nonlocal total_calls
+        r = _solve_on(scene, grids, op, fp, u_start, tol, prog(stage), max_newton=20, stall=6)
+        total_calls += r.result.operator_calls
+        if not r.result.converged:
+            start = r.u if np.isfinite(r.result.residual) else u_start
+            r = _solve_on(scene, grids, op, fp, start, tol, prog(stage), dt0=1.0, max_newton=80)
+            total_calls += r.result.operator_calls
+        return r
+
     c0 = np.full(S, float(c_max_fixed) if c_max_fixed else 12.0)
-    grids, op, fp = _build(scene, theta, c0, p.sizing_points, res)
-    u0 = initial_guess(scene, grids, theta)
-    sol = _solve_on(scene, grids, op, fp, u0, max(p.tol, 1e-7), prog("sizing"))
-    total_calls += sol.result.operator_calls
-    if not sol.result.converged:
-        # robust fallback: pseudo-transient continuation from the same start
-        sol = _solve_on(scene, grids, op, fp, u0, max(p.tol, 1e-7), prog("sizing"), dt0=1.0)
-        total_calls += sol.result.operator_calls
-    if not np.all(np.isfinite([m.temperature for m in sol.moments])):
-        raise SolverError("sizing pass failed: non-finite temperatures; " + sol.result.message)
-    theta = np.array([m.temperature for m in sol.moments])
+    sized_from_start = p.sizing_points <= 0
+    if sized_from_start:
+        # --- no sizing pass: size the grids from the tail of the start itself
+        probe = [RadialGrid(scene.dimension, 64, float(np.sqrt(2 * theta[i] / scene.masses[i])),
+                            float(c0[i])) for i in range(S)]
+        sol = GridSolution(probe, initial_guess(scene, probe, theta), None, None, {})
+    else:
+        # --- sizing pass
+        grids, op, fp = _build(scene, theta, c0, p.sizing_points, res)
+        sol = robust(grids, op, fp, initial_guess(scene, grids, theta), max(p.tol, 1e-7),
+                     "sizing")
+        if not np.all(np.isfinite([m.temperature for m in sol.moments])):
+            raise SolverError("sizing pass failed: non-finite temperatures; " + sol.result.message)
+        theta = np.array([m.temperature for m in sol.moments])
     if c_max_fixed:
         c_max = np.full(S, float(c_max_fixed))
     else:
@@ -236,11 +254,16 @@ def _solve(scene, preset="standard", progress=None, **overrides):
     # --- final solves on the grid family of the preset, each from the previous solution
     sols = []
     prev_grids, prev_u = sol.grids, sol.u
-    for N in p.points:
+    if sol.result is not None:
+        pass
+    for k, N in enumerate(p.points):
         grids, op, fp = _build(scene, theta, c_max, N, res)
-        s = _solve_on(scene, grids, op, fp, _transfer(prev_grids, prev_u, grids), p.tol,
-                      prog(f"N={N}"))
-        total_calls += s.result.operator_calls
+        start = _transfer(prev_grids, prev_u, grids)
+        if k == 0 and sized_from_start:
+            s = robust(grids, op, fp, start, p.tol, f"N={N}")
+        else:
+            s = _solve_on(scene, grids, op, fp, start, p.tol, prog(f"N={N}"))
+            total_calls += s.result.operator_calls
         sols.append(s)
         prev_grids, prev_u = s.grids, s.u
     fine = sols[-1]
@@ -255,15 +278,19 @@ def _solve(scene, preset="standard", progress=None, **overrides):
         grid_err = {k: np.full_like(np.asarray(v, float), np.nan) for k, v in best.items()}
     # --- quadrature error: the coarser grid again with every quadrature size increased
     base = sols[0]
-    grids, op, fp = _build(scene, theta, c_max, p.points[0], refined(res))
-    sq = _solve_on(scene, grids, op, fp, base.u, p.tol)
-    total_calls += sq.result.operator_calls
-    sq_scal = _scalars(scene, sq)
-    quad_err = {k: np.abs(sq_scal[k] - scal[0][k]) for k in best}
+    if p.quadrature_check:
+        grids, op, fp = _build(scene, theta, c_max, p.points[0], refined(res))
+        sq = _solve_on(scene, grids, op, fp, base.u, p.tol)
+        total_calls += sq.result.operator_calls
+        sq_scal = _scalars(scene, sq)
+        quad_err = {k: np.abs(sq_scal[k] - scal[0][k]) for k in best}
+    else:
+        quad_err = {k: np.zeros_like(np.asarray(v, float)) for k, v in best.items()}
     err = {k: np.sqrt(grid_err[k] ** 2 + quad_err[k] ** 2) for k in best}
     for k in best:
         budget[k] = {"grid": np.asarray(grid_err[k]).tolist(),
-                     "quadrature": np.asarray(quad_err[k]).tolist()}
+                     "quadrature": (np.asarray(quad_err[k]).tolist() if p.quadrature_check
+                                    else "not estimated (preset without quadrature check)")}
     # --- randomised angular lattices: quadrature spread
     stderr = {}
     if p.randomisations > 0:

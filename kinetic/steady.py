@@ -129,7 +129,11 @@ class SteadySolver:
         return max(np.abs(r).max() for r in R)
 
     def solve(self, u0, tol=1e-10, picard_steps=3, max_newton=40, max_step=3.0,
-              dt0=None) -> SteadyResult:
+              dt0=None, stall=None) -> SteadyResult:
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            return self._solve(u0, tol, picard_steps, max_newton, max_step, dt0, stall)
+
+    def _solve(self, u0, tol, picard_steps, max_newton, max_step, dt0, stall) -> SteadyResult:
         """Iterate from ``u0``. ``dt0``: start with pseudo-transient continuation, Newton steps
         for (1/dt) du/dt = R with a pseudo time step dt (in units of each node's collision time)
         that grows as the residual falls (switched evolution relaxation), which is robust from a
@@ -149,6 +153,8 @@ class SteadySolver:
         hist.append(("eval", r))
         converged = r < tol
         dt = dt0
+        merits = [merit]
+        stalled = False
         while not converged and nnew < max_newton:
             try:
                 delta = self.newton_delta(u, R, nu, J, 0.0 if dt is None else 1.0 / dt)
@@ -196,13 +202,21 @@ class SteadySolver:
                 lam = 0.0
             u, R, nu, J, r, merit = trial, Rt, nut, Jt, rt, mt
             hist.append(("newton", r, lam))
+            merits.append(merit)
             if self.progress is not None:
                 self.progress(nnew, r)
             converged = r < tol
+            if (stall and not converged and len(merits) > stall
+                    and merits[-1] > 0.5 * merits[-1 - stall]):
+                stalled = True
+                break
         if converged:
             msg = f"converged: max relative residual {r:.2e} < {tol:.1e}"
         elif not np.isfinite(r):
             msg = "failed: residual is not finite"
+        elif stalled:
+            msg = (f"stalled after {nnew} Newton steps: residual {r:.2e}, the merit fell by less "
+                   f"than half in {stall} steps")
         else:
             msg = f"not converged after {nnew} Newton steps: residual {r:.2e} >= tol {tol:.1e}"
         return SteadyResult(u=u, converged=bool(converged), message=msg, residual=float(r),

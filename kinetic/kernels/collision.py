@@ -263,8 +263,10 @@ def weak_moments_pair(vp, Wv, Fi, wq, Wq, Fj, cth, sth, Wth, sx, sy, sz, Ws, kf,
                                [psi(v1') - psi(v1)],   v1' = v1 - (1+alpha) mu_ji (g.s) s.
 
     ``vp, Wv, Fi``: speeds, weights (with measure) and values of f_i; ``wq, Wq, Fj`` the same for
-    the partner, one row per v-point (rules broken at w = v); ``kf = (1+alpha) mu_ji``; ``coef = sigma^(d-1)``. Adds into ``out[0]`` (psi =
-    v^2) and ``out[1]`` (psi = v^4). Independent of the gain quadrature: only forward collisions.
+    the partner, one row per v-point (rules broken at w = v); ``kf = (1+alpha) mu_ji``;
+    ``coef = sigma^(d-1)``. Adds into ``out[0]`` (psi = v^2) and ``out[1]`` (psi = v^4), and the
+    gross turnovers (|psi(v1') - psi(v1)| in place of the difference) into ``out[2]``, ``out[3]``.
+    Independent of the gain quadrature: only forward collisions.
     """
     nv = vp.shape[0]
     nq = wq.shape[1]
@@ -272,6 +274,8 @@ def weak_moments_pair(vp, Wv, Fi, wq, Wq, Fj, cth, sth, Wth, sx, sy, sz, Ws, kf,
     ns = sx.shape[0]
     m2 = 0.0
     m4 = 0.0
+    g2 = 0.0
+    g4 = 0.0
     for a in range(nv):
         v = vp[a]
         for q in range(nq):
@@ -298,8 +302,12 @@ def weak_moments_pair(vp, Wv, Fi, wq, Wq, Fj, cth, sth, Wth, sx, sy, sz, Ws, kf,
                     d4 = vp2 * vp2 - v * v * v * v
                     m2 += base * Ws[s] * d2
                     m4 += base * Ws[s] * d4
+                    g2 += base * Ws[s] * abs(d2)
+                    g4 += base * Ws[s] * abs(d4)
     out[0] += m2
     out[1] += m4
+    out[2] += g2
+    out[3] += g4
 
 
 @njit(**JIT_OPTIONS)

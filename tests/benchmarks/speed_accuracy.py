@@ -67,7 +67,7 @@ def scenes(names):
 def grid_ladders(mode, dim):
     """(ladder, label, solve kwargs) of the grid solver."""
     small = mode == "small"
-    rows = [("preset", p, {"preset": p}) for p in ("draft", "standard", "fine")]
+    rows = [("preset", p, {"preset": p}) for p in ("quick", "draft", "standard", "fine")]
     singles = (12, 16, 24, 32) if small else (12, 16, 24, 32, 48, 64)
     for n in singles:
         rows.append(("points", f"N={n}", {"preset": "standard", "points": (n,),
