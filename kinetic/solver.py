@@ -49,6 +49,7 @@ class Preset:
     randomisations: int = 0
     tail_depth: float = 1e-22
     quadrature_check: bool = True  # estimate the quadrature error with a refined rule
+    residual_limit: float = 1e-2   # largest accepted |residual| of the exact moment identities
 
 
 PRESETS = {
@@ -138,6 +139,12 @@ def initial_guess(scene, grids, theta):
             u[k + 1:] = uM[k] + np.cumsum(steps)
         out.append(u)
     return out
+
+
+def _depth_in_grid_units(grid, u, mass, depth):
+    """Speed where f/f(0) reaches ``depth``, in units of the grid's thermal speed."""
+    theta = mass * grid.thermal_speed ** 2 / 2.0
+    return dg.depth_speed(grid, u, mass, theta, depth)
 
 
 def _transfer(old_grids, u_old, new_grids):
@@ -252,20 +259,22 @@ def _solve(scene, preset="standard", progress=None, **overrides):
                           for g, ui, m, t in zip(sol.grids, sol.u, scene.masses, theta)])
         c_max = np.clip(1.05 * c_max, 5.0, 40.0)
     # --- final solves on the grid family of the preset, each from the previous solution
-    sols = []
     prev_grids, prev_u = sol.grids, sol.u
-    if sol.result is not None:
-        pass
-    for k, N in enumerate(p.points):
-        grids, op, fp = _build(scene, theta, c_max, N, res)
-        start = _transfer(prev_grids, prev_u, grids)
-        if k == 0 and sized_from_start:
+    for attempt in range(4):
+        sols = []
+        for N in p.points:
+            grids, op, fp = _build(scene, theta, c_max, N, res)
+            start = _transfer(prev_grids, prev_u, grids)
             s = robust(grids, op, fp, start, p.tol, f"N={N}")
-        else:
-            s = _solve_on(scene, grids, op, fp, start, p.tol, prog(f"N={N}"))
-            total_calls += s.result.operator_calls
-        sols.append(s)
-        prev_grids, prev_u = s.grids, s.u
+            sols.append(s)
+            prev_grids, prev_u = s.grids, s.u
+        # the grids must reach the tail depth; widen those that do not and solve again
+        need = np.array([_depth_in_grid_units(g, ui, m, p.tail_depth)
+                         for g, ui, m in zip(prev_grids, prev_u, scene.masses)])
+        short = need > c_max * 1.0001
+        if c_max_fixed or not np.any(short) or np.all(c_max[short] >= 40.0):
+            break
+        c_max = np.where(short, np.minimum(40.0, np.maximum(1.05 * need, 1.25 * c_max)), c_max)
     fine = sols[-1]
     scal = [_scalars(scene, s) for s in sols]
     budget = {}
@@ -279,8 +288,10 @@ def _solve(scene, preset="standard", progress=None, **overrides):
     # --- quadrature error: the coarser grid again with every quadrature size increased
     base = sols[0]
     if p.quadrature_check:
+        # one Newton step from the converged solution with every quadrature size increased:
+        # the perturbation is small, so one step gives the refined solution to second order
         grids, op, fp = _build(scene, theta, c_max, p.points[0], refined(res))
-        sq = _solve_on(scene, grids, op, fp, base.u, p.tol)
+        sq = _solve_on(scene, grids, op, fp, base.u, p.tol, max_newton=1)
         total_calls += sq.result.operator_calls
         sq_scal = _scalars(scene, sq)
         quad_err = {k: np.abs(sq_scal[k] - scal[0][k]) for k in best}
@@ -312,14 +323,24 @@ def _solve(scene, preset="standard", progress=None, **overrides):
     messages = [s.result.message for s in sols if not s.result.converged]
     tails = [dg.tails(g, ui, m, mo) for g, ui, m, mo in zip(fine.grids, fine.u, scene.masses,
                                                            fine.moments)]
-    reach = [dg.depth_speed(g, ui, m, mo.temperature, p.tail_depth) <= g.c_max * 1.0001
-             * np.sqrt(theta[i] / mo.temperature) + 1e-9
-             for i, (g, ui, m, mo) in enumerate(zip(fine.grids, fine.u, scene.masses, fine.moments))]
+    reach = [_depth_in_grid_units(g, ui, m, p.tail_depth) <= g.c_max * 1.0001
+             for g, ui, m in zip(fine.grids, fine.u, scene.masses)]
     status = STATUS_OK if converged else STATUS_NOT_CONVERGED
     if not all(reach):
         status = STATUS_NOT_CONVERGED
-        messages.append(f"grid does not reach f/f(0) = {p.tail_depth:g} within c_max = 40; "
+        messages.append(f"grid does not reach f/f(0) = {p.tail_depth:g} within c_max = "
+                        f"{np.round(c_max, 2).tolist()} (capped at 40 thermal speeds, or fixed): "
                         "the tail beyond is extrapolated")
+    worst = float(np.nanmax(np.abs(np.concatenate([e_res, f4_res]))))
+    if not np.isfinite(worst) or worst > p.residual_limit:
+        status = STATUS_NOT_CONVERGED
+        nxt = {"quick": "draft", "draft": "standard", "standard": "fine"}.get(
+            preset if isinstance(preset, str) else "", "a finer grid and quadrature")
+        messages.append(f"residual of the exact steady-state moment identities {worst:.1e} "
+                        f"exceeds {p.residual_limit:g}: the discretisation is too coarse for this "
+                        f"scene; use {nxt!r}" if nxt != "a finer grid and quadrature" else
+                        f"residual of the exact steady-state moment identities {worst:.1e} "
+                        f"exceeds {p.residual_limit:g}: use a finer grid and quadrature")
     if not all(np.isfinite(best["temperature"])):
         status = STATUS_FAILED
         messages.append("non-finite temperature")

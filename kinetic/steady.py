@@ -167,10 +167,11 @@ class SteadySolver:
                 Rt, nut, _, Jt = self.residual(trial, jac=True)
                 rt = max(np.abs(x).max() for x in Rt)
                 mt = _rms(Rt)
-                if np.isfinite(mt) and mt < 10.0 * merit:
+                if np.isfinite(mt) and mt < 2.0 * merit:
                     accepted = True
                     lam = dt
-                    dt = dt * min(10.0, max(0.5, merit / mt))
+                    # grow the pseudo time step while the merit falls, shrink it otherwise
+                    dt = dt * (2.0 if mt < merit else 0.5)
                     if dt > 1e8:
                         dt = None
                 else:
@@ -193,13 +194,10 @@ class SteadySolver:
                         break
                     lam *= 0.5
             if not accepted:
-                # fall back to a positivity-preserving Picard step
-                trial, _ = self.picard(u)
-                npic += 1
-                Rt, nut, _, Jt = self.residual(trial, jac=True)
-                rt = max(np.abs(x).max() for x in Rt)
-                mt = _rms(Rt)
-                lam = 0.0
+                # no acceptable step: stop here (the caller continues with pseudo-transient
+                # continuation from this state, the best one found)
+                stalled = True
+                break
             u, R, nu, J, r, merit = trial, Rt, nut, Jt, rt, mt
             hist.append(("newton", r, lam))
             merits.append(merit)
@@ -215,8 +213,8 @@ class SteadySolver:
         elif not np.isfinite(r):
             msg = "failed: residual is not finite"
         elif stalled:
-            msg = (f"stalled after {nnew} Newton steps: residual {r:.2e}, the merit fell by less "
-                   f"than half in {stall} steps")
+            msg = (f"stalled after {nnew} Newton steps: residual {r:.2e} (no acceptable step, or "
+                   f"the merit fell by less than half in {stall} steps)")
         else:
             msg = f"not converged after {nnew} Newton steps: residual {r:.2e} >= tol {tol:.1e}"
         return SteadyResult(u=u, converged=bool(converged), message=msg, residual=float(r),
