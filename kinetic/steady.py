@@ -167,11 +167,11 @@ class SteadySolver:
                 Rt, nut, _, Jt = self.residual(trial, jac=True)
                 rt = max(np.abs(x).max() for x in Rt)
                 mt = _rms(Rt)
-                if np.isfinite(mt) and mt < 2.0 * merit:
+                if np.isfinite(mt) and mt < 10.0 * merit:
                     accepted = True
                     lam = dt
-                    # grow the pseudo time step while the merit falls, shrink it otherwise
-                    dt = dt * (2.0 if mt < merit else 0.5)
+                    # switched evolution relaxation: dt grows as the merit falls
+                    dt = dt * (min(10.0, max(1.25, merit / mt)) if mt < merit else 0.5)
                     if dt > 1e8:
                         dt = None
                 else:
