@@ -178,6 +178,20 @@ def fold_ghosts(dGp, out):
             out[a, k] += dGp[a, k + 2]
 
 
+@njit(inline="always", **JIT_OPTIONS)
+def _relative(v, w, cos_t, sin_t):
+    """Partner velocity w (cos_t, sin_t) against v along x: returns (wx, wy, |g|, ghat_x, ghat_y)
+    for g = v - w (ghat = 0 when g = 0)."""
+    wx = w * cos_t
+    wy = w * sin_t
+    gx = v - wx
+    gy = -wy
+    gn = math.sqrt(gx * gx + gy * gy)
+    if gn == 0.0:
+        return wx, wy, 0.0, 0.0, 0.0
+    return wx, wy, gn, gx / gn, gy / gn
+
+
 @njit(**PARALLEL_OPTIONS)
 def gain_pair(ui, hi, uj, hj, va, wq, Wq, cth, sth, Wth, sx, sy, sz, Ws,
               ki, kj, coef, want_jac, G, dGi, dGj):
@@ -214,15 +228,9 @@ def gain_pair(ui, hi, uj, hj, va, wq, Wq, cth, sth, Wth, sx, sy, sz, Ws,
         for q in range(nq):
             w = wq[a, q]
             for t in range(nt):
-                wx = w * cth[t]
-                wy = w * sth[t]
-                gx = v - wx
-                gy = -wy
-                gn = math.sqrt(gx * gx + gy * gy)
+                wx, wy, gn, ghx, ghy = _relative(v, w, cth[t], sth[t])
                 if gn == 0.0:
                     continue
-                ghx = gx / gn
-                ghy = gy / gn
                 base = coef * Wq[a, q] * Wth[t] * gn
                 for s in range(ns):
                     Sx = sx[s] * ghx - sy[s] * ghy
@@ -284,15 +292,9 @@ def weak_moments_pair(vp, Wv, Fi, wq, Wq, Fj, cth, sth, Wth, sx, sy, sz, Ws, kf,
             if pref == 0.0:
                 continue
             for t in range(nt):
-                wx = w * cth[t]
-                wy = w * sth[t]
-                gx = v - wx
-                gy = -wy
-                gn = math.sqrt(gx * gx + gy * gy)
+                wx, wy, gn, ghx, ghy = _relative(v, w, cth[t], sth[t])
                 if gn == 0.0:
                     continue
-                ghx = gx / gn
-                ghy = gy / gn
                 base = pref * Wth[t] * gn
                 for s in range(ns):
                     Sx = sx[s] * ghx - sy[s] * ghy
