@@ -1,17 +1,25 @@
-"""Steady state of the discrete kinetic equation: positivity-preserving Picard steps, then Newton.
+"""Steady state of the discrete kinetic equation: Newton in log f, with robust fallbacks.
 
 Unknowns: u_i = log f_i at the nodes of each species' grid (so f > 0 always). For each species
 
-    Q_i(u) = sum_j J_ij + A_i f_i = 0,     sum_a V_a f_i(v_a) = n_i,
+    Q_i(u) = sum_j J_ij + A_i f_i = 0,     sum_a W_a f_i(v_a) = n_i,
 
-with A_i f_i the bath term (point values, operators.fokker_planck). The residual is measured relative to the loss rate,
-R_i = Q_i / (nu_i f_i), so the tail counts as much as the bulk.
+with A_i f_i the bath term (point values, operators.fokker_planck) and W_a the grid's weights.
+The residual is measured relative to the loss rate, R_i = Q_i / (nu_i f_i), so the tail counts as
+much as the bulk.
 
-1. Picard (an implicit step with infinite time step): (diag(nu_i) - A_i^FV) f_i^new = gain_i(f)
-   with the finite-volume bath matrix,
-   an M-matrix system, so f^new > 0 for any positive gain; then the mass is reset to n_i.
-2. Newton on R(u) = 0 with the mass constraints (one dependent row per species replaced by the
-   constraint), with backtracking; the Jacobian of an accepted trial point is reused.
+- Newton on R(u) = 0 with the exact Jacobian and the mass constraints (one dependent row per
+  species replaced by the constraint), backtracking on the RMS residual, the Jacobian of an
+  accepted trial point reused; steps are applied in ln f where f grows and in f where it
+  shrinks (``_log_step``). With ``stall``, Newton stops when the merit falls too slowly, and the
+  caller continues with
+- pseudo-transient continuation (``dt0``): Newton steps of (1/dt) du/dt = R with a pseudo time
+  step in units of each node's collision time, grown by switched evolution relaxation.
+- Optional Picard steps (``picard_steps``; an implicit step with infinite time step,
+  (diag(nu_i) - A_i^FV) f^new = gain_i(f) with the finite-volume bath matrix, an M-matrix system,
+  so f^new > 0 for any positive gain). The production pipeline starts Newton directly from a
+  good guess (kinetic.solver.initial_guess): the finite-volume bath differs from the point-value
+  one in the far tail, so Picard steps move the tail away from the solution.
 
 Stops when max |R| < ``tol``; reports the number of operator evaluations and the history.
 """
