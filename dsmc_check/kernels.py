@@ -71,24 +71,7 @@ def seed_state(seed_sequence) -> np.ndarray:
 @njit(**JIT_INLINE)
 def rng_next(rs):
     """Next 64 random bits of the xoshiro256** generator with state ``rs`` (updated in place)."""
-    s0 = rs[0]
-    s1 = rs[1]
-    s2 = rs[2]
-    s3 = rs[3]
-    x = s1 * np.uint64(5)
-    x = (x << np.uint64(7)) | (x >> np.uint64(57))
-    result = x * np.uint64(9)
-    t = s1 << np.uint64(17)
-    s2 ^= s0
-    s3 ^= s1
-    s1 ^= s2
-    s0 ^= s3
-    s2 ^= t
-    s3 = (s3 << np.uint64(45)) | (s3 >> np.uint64(19))
-    rs[0] = s0
-    rs[1] = s1
-    rs[2] = s2
-    rs[3] = s3
+    result, rs[0], rs[1], rs[2], rs[3] = _xo_next(rs[0], rs[1], rs[2], rs[3])
     return result
 
 
