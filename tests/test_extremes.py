@@ -82,7 +82,9 @@ def test_extreme_point_against_dsmc(point):
     from kinetic.solver import solve
 
     scene = X.make_scene(point)
-    g = solve(scene, preset="draft")
+    # the standard preset: draft leaves moment-identity residuals of ~1e-2 at some of these
+    # points and says so (status 1, advising 'standard')
+    g = solve(scene, preset="standard")
     assert int(g.status) == 0, g.attrs["message"]
     d = H.run(scene, particles=20_000, time=600 * scene.mean_free_time(), seed=3,
               progress=False)
