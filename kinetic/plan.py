@@ -19,11 +19,12 @@ def make_plan(scene) -> dict:
         bath = "none: no Fokker-Planck operator (freely cooling; grid solver not available, "\
                "use dsmc-check)"
     elif recipe == "white_noise":
-        bath = "white noise: diffusion D_i = xi_i^2/2, no friction (finite volumes)"
+        bath = ("white noise: diffusion D_i = xi_i^2/2, no friction (Fokker-Planck in point "
+                "values, fourth-order differences)")
     else:
         bath = (f"recipe {recipe}: friction beta_i = {np.round(scene.friction, 6).tolist()}, "
                 f"diffusion D_i = {np.round(scene.diffusion, 6).tolist()} "
-                "(finite volumes, Scharfetter-Gummel fluxes)")
+                "(Fokker-Planck in point values, fourth-order differences; bath Maxwellian exact)")
     elastic = bool(np.all(scene.restitution == 1.0))
     return {
         "representation": f"radial grid per species, isotropic f_i(|v|), d = {scene.dimension}",
