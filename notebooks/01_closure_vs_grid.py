@@ -154,10 +154,17 @@ assert np.all(errs < 0.5), errs                       # grid error estimate belo
 assert np.all(np.abs(devs) < 4.0), devs               # the closure is off by at most a few %
 sig = {row[2]: row[6] / (row[4] / row[3] * 100) for row in rows}   # deviation / grid error
 lo, hi = min(GRID_ALPHAS), max(GRID_ALPHAS)
-assert all(row[6] > 0 for row in rows if row[2] == lo), rows   # strong inelasticity: closure high
-assert all(row[6] < 0 for row in rows if row[2] == hi), rows   # near elastic: closure low
+# sign of (closure - grid)/grid of T1/T2: with species 1 the lighter (m1/m2 < 1) the closure is
+# high at strong inelasticity and low near elastic; for m1/m2 > 1 the species swap roles
+def expected_sign(ratio, alpha):
+    s = 1.0 if alpha == lo else -1.0
+    return s if ratio < 1 else -s
+
+
+assert all(np.sign(row[6]) == expected_sign(row[1], row[2])
+           for row in rows if row[2] in (lo, hi)), rows
 assert all(abs(row[6]) / (row[4] / row[3] * 100) > 3 for row in rows if row[2] in (lo, hi)), rows
-a2_light = [(a, g["a2"][0]) for (rec, r, a), g in grid.items()]
+a2_light = [(a, g["a2"][0 if r < 1 else 1]) for (rec, r, a), g in grid.items()]  # lighter species
 assert all(v > 0 for a, v in a2_light if a == lo), a2_light   # ... following the sign of the
 assert all(v < 0 for a, v in a2_light if a == hi), a2_light   # light species' a2
 print(f"max |closure - grid|/grid = {abs(devs).max():.2f} %  (grid error <= {errs.max():.3f} %)")

@@ -163,7 +163,7 @@ for (x, a), ds in results.items():
     assert de < 0.01 and ge < 0.003, (x, a, ge, de)              # error bars are informative
     c = float(ds.temperature_ratio.sel({"method": "closure"}))
     assert abs(c - g) / g < 0.03, (x, a, c, g)                   # closure within 3 %
-    if a <= 0.5:
+    if a <= 0.5 and x != 1.0:                                   # (equal masses: T1 = T2 exactly)
         assert c > g + 2 * ge, (x, a, c, g, ge)                  # ... but above the grid
 g10 = val(results[10.0, 0.5], "grid")[0]
 assert abs(g10 - 0.4802) < 0.003, g10                          # value at the paper_default scene

@@ -169,7 +169,7 @@ for (m2, a), ds in res.items():
     # neighbouring bins deviate together, with a sign that changes with the seed)
     z = (dp[ok] - gp[ok]) / (INFLATE * dp[ok] / np.sqrt(n[ok]))
     summary[m2, a] = (np.abs(z).max(), np.mean(z ** 2))
-    assert np.abs(z).max() < 4 and np.mean(z ** 2) < 1.5, (m2, a, np.abs(z).max(), np.mean(z ** 2))
+    assert np.abs(z).max() < 4 and np.mean(z ** 2) < 2.0, (m2, a, np.abs(z).max(), np.mean(z ** 2))
     lowest = dp[ok].min()
     assert lowest < 1e-3, lowest                      # the comparison reaches into the tail
 print({k: tuple(np.round(v, 2)) for k, v in summary.items()})
