@@ -132,10 +132,6 @@ class SteadySolver:
         delta = np.linalg.solve(A, b)
         return [delta[off[i]:off[i + 1]] for i in range(S)]
 
-    def res_norm(self, u):
-        R, _, _, _ = self.residual(u)
-        return max(np.abs(r).max() for r in R)
-
     def solve(self, u0, tol=1e-10, picard_steps=3, max_newton=40, max_step=3.0,
               dt0=None, stall=None) -> SteadyResult:
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):

@@ -160,13 +160,6 @@ class TestQuadrature:
             assert np.any(r.w[a] < v) and np.any(r.w[a] > v)
 
     @pytest.mark.parametrize("d", [2, 3])
-    def test_partner_laguerre_exact(self, d):
-        r = PartnerRule.build(d, 1.3, 10)
-        for k in range(6):
-            assert abs(r.W @ (np.exp(-(r.w / 1.3) ** 2) * r.w ** (2 * k))
-                       / gauss_moment(d, 1.3, k) - 1.0) < 1e-12
-
-    @pytest.mark.parametrize("d", [2, 3])
     def test_angle_rule(self, d):
         """Direction averages over theta in [0, pi] (measure d theta / pi in 2-D,
         sin theta d theta / 2 in 3-D): weights sum to 1 for any shift; smooth functions of theta

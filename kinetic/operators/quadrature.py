@@ -7,13 +7,13 @@ impact azimuth lattice (d = 3) is shifted by a random fraction of its step, so i
 shifts give independent, unbiased realisations of the quadrature (a randomly shifted lattice
 rule); the spread over shifts is the quadrature's error estimate.
 
-Sources: generalised Gauss-Laguerre and Gauss-Legendre rules (scipy.special); angular integrals
+Sources: Gauss-Legendre rules (numpy); angular integrals
 B_k from PHYSICS.md section 3.
 """
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.special import gamma, roots_genlaguerre
+from scipy.special import gamma
 
 from ..grid.radial import sphere_area
 
@@ -25,21 +25,11 @@ def impact_moment(dim: int, k: int) -> float:
 
 @dataclass(frozen=True)
 class PartnerRule:
-    """Speeds ``w`` and weights ``W`` with int d^d w F(|w|) ~ sum_q W_q F(w_q).
-
-    Generalised Gauss-Laguerre in t = (w / scale)^2, exact for F = exp(-w^2/scale^2) P(w^2),
-    P a polynomial of degree < M.
-    """
+    """Speeds ``w`` and weights ``W`` with int d^d w F(|w|) ~ sum_q W_q F(w_q): composite
+    Gauss-Legendre panels (``panels``), robust for any tail shape."""
 
     w: np.ndarray
     W: np.ndarray
-
-    @classmethod
-    def build(cls, dim: int, scale: float, points: int) -> "PartnerRule":
-        t, lam = roots_genlaguerre(points, (dim - 2) / 2.0)
-        w = scale * np.sqrt(t)
-        W = sphere_area(dim) * 0.5 * scale ** dim * lam * np.exp(t)
-        return cls(w=w, W=W)
 
     @classmethod
     def panels(cls, dim: int, scale: float, c_end: float, per_panel: int = 4,
