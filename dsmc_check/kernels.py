@@ -306,7 +306,9 @@ def event_loop(t, t_end, state, offsets, masses, beta, var, diff,
     ``R_p / R``, the pair uniformly within the type, and the candidate is accepted if
     ``U g_max,p < |g(t)|`` (U uniform), ``g(t)`` the relative velocity at the candidate time.
 
-    Both particles are advanced exactly to t (:func:`ou_advance`, inlined) for every candidate.
+    Both particles are advanced exactly to t (:func:`ou_advance`, inlined) for every candidate;
+    when no species has a bath (free flight between collisions) nothing is advanced and no
+    noise is drawn.
     (Measured and not kept: an early rejection that skips the bath noise when
     ``U g_max >= |e_a v_a - e_b v_b| + 9 S``, S the noise standard deviation, rejected only about
     half of the candidates on the default scene, because particles touched less often carry
@@ -336,6 +338,11 @@ def event_loop(t, t_end, state, offsets, masses, beta, var, diff,
     q = np.empty(d)
     if rtot <= 0.0:
         return t_end
+    # no bath for any species: free flight between collisions, no noise to draw
+    nobath = True
+    for k in range(beta.shape[0]):
+        if beta[k] > 0.0 or diff[k] > 0.0:
+            nobath = False
     s0 = rs[0]
     s1 = rs[1]
     s2 = rs[2]
@@ -365,44 +372,51 @@ def event_loop(t, t_end, state, offsets, masses, beta, var, diff,
         b += oj + same * np.int64(b >= a)
         a += oi
         n_cand[p] += 1
-        # advance both particles to t with the exact OU propagator (ou_advance)
-        dta = t - state[a, d]
-        dtb = t - state[b, d]
-        if beta[i] > 0.0:
-            ea = math.exp(-beta[i] * dta)
-            sda = math.sqrt(var[i] * max(0.0, 1.0 - ea * ea))
-        else:
-            ea = 1.0
-            sda = math.sqrt(2.0 * diff[i] * dta)
-        if beta[j] > 0.0:
-            eb = math.exp(-beta[j] * dtb)
-            sdb = math.sqrt(var[j] * max(0.0, 1.0 - eb * eb))
-        else:
-            eb = 1.0
-            sdb = math.sqrt(2.0 * diff[j] * dtb)
-        dea = 0.0
-        deb = 0.0
-        g2 = 0.0
-        for c in range(d):
-            va0 = state[a, c]
-            vb0 = state[b, c]
-            za, s0, s1, s2, s3 = _xo_normal(s0, s1, s2, s3, ki, wi, fi)
-            zb, s0, s1, s2, s3 = _xo_normal(s0, s1, s2, s3, ki, wi, fi)
-            va1 = ea * va0 + sda * za
-            vb1 = eb * vb0 + sdb * zb
-            state[a, c] = va1
-            state[b, c] = vb1
-            dea += va1 * va1 - va0 * va0
-            deb += vb1 * vb1 - vb0 * vb0
-            gc = va1 - vb1
-            g[c] = gc
-            g2 += gc * gc
-        state[a, d] = t
-        state[b, d] = t
         mi = masses[i]
         mj = masses[j]
-        e_bath[i] += 0.5 * mi * dea
-        e_bath[j] += 0.5 * mj * deb
+        if nobath:
+            g2 = 0.0
+            for c in range(d):
+                gc = state[a, c] - state[b, c]
+                g[c] = gc
+                g2 += gc * gc
+        else:
+            # advance both particles to t with the exact OU propagator (ou_advance)
+            dta = t - state[a, d]
+            dtb = t - state[b, d]
+            if beta[i] > 0.0:
+                ea = math.exp(-beta[i] * dta)
+                sda = math.sqrt(var[i] * max(0.0, 1.0 - ea * ea))
+            else:
+                ea = 1.0
+                sda = math.sqrt(2.0 * diff[i] * dta)
+            if beta[j] > 0.0:
+                eb = math.exp(-beta[j] * dtb)
+                sdb = math.sqrt(var[j] * max(0.0, 1.0 - eb * eb))
+            else:
+                eb = 1.0
+                sdb = math.sqrt(2.0 * diff[j] * dtb)
+            dea = 0.0
+            deb = 0.0
+            g2 = 0.0
+            for c in range(d):
+                va0 = state[a, c]
+                vb0 = state[b, c]
+                za, s0, s1, s2, s3 = _xo_normal(s0, s1, s2, s3, ki, wi, fi)
+                zb, s0, s1, s2, s3 = _xo_normal(s0, s1, s2, s3, ki, wi, fi)
+                va1 = ea * va0 + sda * za
+                vb1 = eb * vb0 + sdb * zb
+                state[a, c] = va1
+                state[b, c] = vb1
+                dea += va1 * va1 - va0 * va0
+                deb += vb1 * vb1 - vb0 * vb0
+                gc = va1 - vb1
+                g[c] = gc
+                g2 += gc * gc
+            state[a, d] = t
+            state[b, d] = t
+            e_bath[i] += 0.5 * mi * dea
+            e_bath[j] += 0.5 * mj * deb
         gn = math.sqrt(g2)
         if gn > gmax_seen[p]:
             gmax_seen[p] = gn

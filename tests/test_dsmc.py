@@ -188,6 +188,31 @@ def test_event_loop_conserves_momentum_without_bath():
     assert rec["e_coll"].sum() < 0
 
 
+
+@pytest.mark.parametrize("recipe,d", [("none", 2), (2, 2), ("none", 3)])
+def test_collision_frequency_is_the_hard_sphere_rate(recipe, d):
+    """Elastic mixture at equilibrium: accepted collisions of pair type p over time t must
+    number ``K_p P_p <|g|> t`` (PHYSICS.md 3), with ``<|g|> = s sqrt(2) G((d+1)/2) / G(d/2)``,
+    ``s^2 = T_i/m_i + T_j/m_j``, T_i the run's time-averaged temperatures.  Checks the
+    thinning (majorant, acceptance |g|/g_max), the pair counts and, without a bath, that the
+    free-flight path uses the current velocities."""
+    sc = _two_species(alpha=1.0, m=(1.0, 7.0), recipe=recipe, d=d)
+    system = H.system_from_scene(sc, 2000)
+    t_end = 60.0
+    rec = H.simulate(system, t_end, 0.5, seed=11, t_init=np.array([1.0, 1.0]))
+    temps = system.masses * rec["moments"][:, :, 0].mean(axis=0) / d
+    s = np.sqrt(temps[system.pair_i] / system.masses[system.pair_i]
+                + temps[system.pair_j] / system.masses[system.pair_j])
+    mean_g = s * math.sqrt(2.0) * math.gamma((d + 1) / 2) / math.gamma(d / 2)
+    expected = system.kpair * system.npairs * mean_g * t_end
+    observed = rec["n_coll"].sum(axis=0)
+    assert np.all(expected > 40_000)
+    # Poisson scatter plus 0.3 % for the finite-N temperature fluctuations (a rate 3 % off
+    # fails by more than 5 sigma)
+    assert np.all(np.abs(observed - expected) < 4 * np.sqrt(expected) + 3e-3 * expected), (
+        observed, expected)
+
+
 # ----------------------------------------------------------------------------- statistics
 def test_autocorrelation_time_of_ar1():
     rng = np.random.default_rng(4)
