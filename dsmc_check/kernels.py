@@ -192,6 +192,20 @@ def _xo_normal(s0, s1, s2, s3, ki, wi, fi):
 
 
 @njit(**JIT_INLINE)
+def ou_factors(beta, var, diff, dt):
+    """``(e, sd)`` of the exact bath update over ``dt`` per Cartesian component,
+    ``v <- e v + sd xi`` (PHYSICS.md 4): friction bath ``e = e^(-beta dt)``,
+    ``sd = sqrt(var (1 - e^2))``; white noise (``beta = 0``) ``e = 1``, ``sd = sqrt(2 D dt)``
+    (0 without a bath).  For beta dt ~ 1e-3 computing 1 - e^2 directly has a relative rounding
+    error ~1e-13, and for beta dt -> 0 the absolute error of the (vanishing) noise amplitude is
+    ~1e-8 sqrt(var)."""
+    if beta > 0.0:
+        e = math.exp(-beta * dt)
+        return e, math.sqrt(var * max(0.0, 1.0 - e * e))
+    return 1.0, math.sqrt(2.0 * diff * dt)
+
+
+@njit(**JIT_INLINE)
 def ou_advance(state, a, t, beta, var, diff, mass, rs, ki, wi, fi):
     """Advance particle ``a`` from its last-update time ``state[a, d]`` to ``t`` exactly.
 
@@ -204,18 +218,9 @@ def ou_advance(state, a, t, beta, var, diff, mass, rs, ki, wi, fi):
     d = state.shape[1] - 1
     dt = t - state[a, d]
     state[a, d] = t
-    if dt <= 0.0:
+    if dt <= 0.0 or (beta <= 0.0 and diff <= 0.0):
         return 0.0
-    if beta > 0.0:
-        e = math.exp(-beta * dt)
-        # 1 - e^2 directly: for beta dt ~ 1e-3 the relative rounding error is ~1e-13, and
-        # for beta dt -> 0 the absolute error of the (vanishing) noise amplitude is ~1e-8 var
-        sd = math.sqrt(var * max(0.0, 1.0 - e * e))
-    elif diff > 0.0:
-        e = 1.0
-        sd = math.sqrt(2.0 * diff * dt)
-    else:
-        return 0.0
+    e, sd = ou_factors(beta, var, diff, dt)
     de = 0.0
     for c in range(d):
         v0 = state[a, c]
@@ -381,21 +386,9 @@ def event_loop(t, t_end, state, offsets, masses, beta, var, diff,
                 g[c] = gc
                 g2 += gc * gc
         else:
-            # advance both particles to t with the exact OU propagator (ou_advance)
-            dta = t - state[a, d]
-            dtb = t - state[b, d]
-            if beta[i] > 0.0:
-                ea = math.exp(-beta[i] * dta)
-                sda = math.sqrt(var[i] * max(0.0, 1.0 - ea * ea))
-            else:
-                ea = 1.0
-                sda = math.sqrt(2.0 * diff[i] * dta)
-            if beta[j] > 0.0:
-                eb = math.exp(-beta[j] * dtb)
-                sdb = math.sqrt(var[j] * max(0.0, 1.0 - eb * eb))
-            else:
-                eb = 1.0
-                sdb = math.sqrt(2.0 * diff[j] * dtb)
+            # advance both particles to t with the exact OU propagator (as ou_advance)
+            ea, sda = ou_factors(beta[i], var[i], diff[i], t - state[a, d])
+            eb, sdb = ou_factors(beta[j], var[j], diff[j], t - state[b, d])
             dea = 0.0
             deb = 0.0
             g2 = 0.0
