@@ -15,6 +15,7 @@ import json
 import os
 import subprocess
 import tempfile
+import threading
 from importlib import metadata
 from pathlib import Path
 
@@ -206,6 +207,11 @@ def _clean_attrs(attrs: dict) -> dict:
     return out
 
 
+# The HDF5 library under netCDF4 is not thread-safe: writers and readers in threads of one
+# process (a Dask LocalCluster with thread workers) crashed it with a segmentation fault.
+_NETCDF_LOCK = threading.RLock()
+
+
 def _netcdf_ready(ds: xr.Dataset) -> xr.Dataset:
     ds = ds.copy(deep=False)
     ds.attrs = _clean_attrs(ds.attrs)
@@ -225,7 +231,8 @@ def write_dataset(ds: xr.Dataset, path) -> None:
     fd, tmp = tempfile.mkstemp(dir=folder, prefix=path.name + ".tmp")
     os.close(fd)
     try:
-        _netcdf_ready(ds).to_netcdf(tmp, engine="netcdf4", format="NETCDF4")
+        with _NETCDF_LOCK:
+            _netcdf_ready(ds).to_netcdf(tmp, engine="netcdf4", format="NETCDF4")
         with open(tmp, "rb+") as fh:
             os.fsync(fh.fileno())
         os.chmod(tmp, 0o644)
@@ -248,7 +255,7 @@ def write_dataset(ds: xr.Dataset, path) -> None:
 
 def open_dataset(path) -> xr.Dataset:
     """Open a kinetic netCDF file fully into memory (the file is closed again)."""
-    with xr.open_dataset(path, engine="netcdf4") as ds:
+    with _NETCDF_LOCK, xr.open_dataset(path, engine="netcdf4") as ds:
         return ds.load()
 
 
