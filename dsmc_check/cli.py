@@ -60,7 +60,7 @@ def main(argv=None) -> int:
     from kinetic.scene import SceneError
 
     try:
-        from kinetic.cli import scene_from_args
+        from kinetic.cli.common import scene_from_args
         scene = scene_from_args(args)
         if args.particles is not None and args.particles < 2:
             raise ValueError(f"--particles = {args.particles}: need at least 2")

@@ -26,38 +26,26 @@ which for every method.  ``z = (grid - dsmc) / sqrt(se_grid^2 + se_dsmc^2)`` is 
 from __future__ import annotations
 
 import json
-import sys
 
 import numpy as np
 import xarray as xr
 
-from .engines import METHODS, compute
+from .api import solve_or_fail
+from .methods import METHODS, names
 
-__all__ = ["COMMON", "compare", "stack_methods", "format_table", "cli_compare", "add_arguments"]
+__all__ = ["COMMON", "compare", "stack_methods", "format_table", "uncertainty"]
 
 COMMON = ("temperature", "temperature_ratio", "a2", "a3", "cooling_rate")
 STACK_DIMS = {"species", "c_bin", "w_bin", "c_tail"}
 _SCENE_VARS = ("mass", "diameter", "density", "concentration")
-STDERR_SOURCE = {
-    "closure": "none: Maxwellian closure is a model without error estimate (nan)",
-    "grid": "<name>_error, size of the Richardson correction between the two finest grids "
-            "(in quadrature with the lattice-randomisation spread <name>_stderr if computed), "
-            "taken as one standard error",
-    "dsmc": "<name>_stderr, batch-means standard error",
-}
-
-
 def uncertainty(ds: xr.Dataset, name: str) -> np.ndarray:
     """One-sigma uncertainty of variable ``name`` in a single-method dataset (see module doc)."""
     shape = np.shape(ds[name].values) if name in ds else ()
-    method = ds.attrs.get("method", "")
-    if method == "grid":
-        parts = [np.asarray(ds[v].values, float) for v in (f"{name}_error", f"{name}_stderr")
-                 if v in ds]
-        if parts:
-            return np.sqrt(sum(p ** 2 for p in parts))
-    elif method == "dsmc" and f"{name}_stderr" in ds:
-        return np.asarray(ds[f"{name}_stderr"].values, float)
+    method = METHODS.get(ds.attrs.get("method", ""))
+    parts = [np.asarray(ds[name + suffix].values, float) for suffix in
+             (method.uncertainty if method else ()) if name + suffix in ds]
+    if parts:
+        return np.sqrt(sum(p ** 2 for p in parts))
     return np.full(shape, np.nan)
 
 
@@ -123,8 +111,8 @@ def stack_methods(results: dict) -> xr.Dataset:
                       if k not in ("method", "message")})
     out.attrs["method"] = "compare"
     out.attrs["methods"] = ",".join(methods)
-    out.attrs["stderr_source"] = json.dumps({m: STDERR_SOURCE[m] for m in methods
-                                             if m in STDERR_SOURCE})
+    out.attrs["stderr_source"] = json.dumps({m: METHODS[m].uncertainty_text for m in methods
+                                             if m in METHODS})
     out.attrs["message"] = " | ".join(f"{m}: {results[m].attrs.get('message', '')}"
                                       for m in methods if results[m].attrs.get("message"))
     for m in methods:
@@ -156,21 +144,24 @@ def _add_deviations(out: xr.Dataset) -> None:
                         long_name=f"(closure - grid) / grid of {v}", units="percent")
 
 
-def compare(scene, methods=METHODS, preset: str = "standard", particles: int | None = None,
+def compare(scene, methods=None, preset: str | None = None, particles: int | None = None,
             time: float | None = None, seed: int | None = None, progress=None) -> xr.Dataset:
     """Run ``methods`` on ``scene`` and combine them (:func:`stack_methods`).
 
+    methods: registered method names (None: the default compare set of the registry);
     preset: grid accuracy preset; particles, time (reduced units), seed: DSMC settings (None:
-    the scene's ``[dsmc]`` table or the DSMC defaults).  progress: callable(method) or None,
+    the scene's ``[grid]``/``[dsmc]`` tables or the defaults); each method gets the options it
+    accepts.  progress: callable(method) or None,
     called before each method starts.  A method that fails has status 2 and its message.
     """
     results = {}
-    for m in methods:
+    for m in (names(compare_only=True) if methods is None else methods):
         if progress is not None:
             progress(m)
-        results[m] = compute(scene, m, preset=preset, seed=seed, particles=particles, time_=time)
+        results[m] = solve_or_fail(scene, m, preset=preset, seed=seed, particles=particles,
+                                   time=time, progress=False)
     out = stack_methods(results)
-    out.attrs["preset"] = preset
+    out.attrs["preset"] = preset or scene.grid.get("preset", "standard")
     return out
 
 
@@ -239,52 +230,3 @@ def format_table(ds: xr.Dataset) -> str:
     if has_c:
         lines.append("  closure a2 = a3 = 0 by construction (Maxwellians): no percentage shown")
     return "\n".join(lines)
-
-
-# ------------------------------------------------------------------------------ CLI
-def add_arguments(p) -> None:
-    """Options of ``kinetic compare`` (scene, -o, --set come from kinetic.cli)."""
-    p.add_argument("--preset", default=None, help="grid accuracy preset: draft, standard, fine "
-                                                  "(default: scene's [grid] preset or standard)")
-    p.add_argument("--particles", "-n", type=int, default=None,
-                   help="DSMC particle number (default: scene's [dsmc] or the DSMC default)")
-    p.add_argument("--time", "-t", type=float, default=None,
-                   help="DSMC simulated time in reduced units (default: the DSMC default)")
-    p.add_argument("--seed", "-s", type=int, default=None, help="DSMC seed")
-    p.add_argument("--methods", default=",".join(METHODS),
-                   help="comma-separated subset of closure,grid,dsmc (default: all)")
-    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
-
-
-def cli_compare(args) -> int:
-    """``kinetic compare SCENE [-o OUT.nc]``: print the table, optionally write the dataset."""
-    from .cli import UserError, scene_from_args
-    from .dataset import write_dataset
-
-    scene = scene_from_args(args)
-    methods = [m.strip() for m in (args.methods or "").split(",") if m.strip()]
-    bad = [m for m in methods if m not in METHODS]
-    if bad or not methods:
-        raise UserError(f"--methods = {args.methods!r}: allowed are {', '.join(METHODS)}")
-    if args.particles is not None and args.particles < 2:
-        raise UserError(f"--particles = {args.particles}: need at least 2")
-    if args.time is not None and not args.time > 0:
-        raise UserError(f"--time = {args.time}: must be > 0")
-    preset = args.preset or scene.grid.get("preset", "standard")
-    from .solver import PRESETS
-    if preset not in PRESETS:
-        raise UserError(f"--preset = {preset!r}: allowed are {', '.join(PRESETS)}")
-    quiet = args.quiet or not sys.stderr.isatty()
-
-    def progress(m):
-        if not quiet:
-            print(f"  running {m} ...", file=sys.stderr, flush=True)
-
-    ds = compare(scene, methods, preset=preset, particles=args.particles, time=args.time,
-                 seed=args.seed, progress=progress)
-    print(format_table(ds))
-    if args.output:
-        write_dataset(ds, args.output)
-        print(f"wrote {args.output}")
-    st = ds["status"].values
-    return 0 if np.all(st == 0) else 1

@@ -1,9 +1,7 @@
-"""Run one method on one scene, and run many such tasks on an engine (serial, process pool, Dask).
+"""Executors: run many sweep tasks on an engine (serial, process pool, Dask).
 
-* :func:`compute` -- closure, grid or DSMC on one scene, always returning a dataset in the shared
-  schema: a method that cannot treat the scene gives a dataset with ``status`` = failed and the
-  reason in ``attrs["message"]`` (never an exception), so that compares and sweeps go on.
-* :func:`run_task` -- the unit of work of a sweep: compute, then write the point file atomically
+* :func:`run_task` -- the unit of work of a sweep: :func:`kinetic.api.solve_or_fail` (a failure
+  comes back as a dataset with status failed, so the sweep goes on), then write the point file atomically
   (``kinetic.dataset.write_dataset``), return a small summary dict.  It runs inside workers, so it
   takes only plain data (the scene as JSON) and sets numba's thread count first.
 * Engines: :class:`SerialEngine`, :class:`PoolEngine` (``concurrent.futures`` with the *spawn*
@@ -22,11 +20,8 @@ import os
 import time
 import traceback
 
-__all__ = ["METHODS", "compute", "run_task", "cpu_count", "SerialEngine", "PoolEngine",
+__all__ = ["run_task", "cpu_count", "SerialEngine", "PoolEngine",
            "DaskEngine", "make_engine"]
-
-METHODS = ("closure", "grid", "dsmc")
-
 
 def cpu_count() -> int:
     """Cores this process may use (scheduler affinity), at least 1."""
@@ -46,47 +41,6 @@ def _set_threads(threads) -> None:
         pass
 
 
-def failed_dataset(scene, method: str, message: str, wall: float = 0.0):
-    """A dataset in the shared schema that only records a failure (status 2, message)."""
-    from .dataset import STATUS_FAILED, new_dataset, set_status, set_var
-
-    ds = new_dataset(scene, method)
-    set_var(ds, "wall_time", (), wall)
-    set_status(ds, STATUS_FAILED, message)
-    return ds
-
-
-def compute(scene, method: str, preset: str = "standard", seed: int | None = None,
-            particles: int | None = None, time_: float | None = None, progress=None):
-    """Run ``method`` ("closure", "grid" or "dsmc") on ``scene``; return its dataset.
-
-    preset: grid accuracy preset; seed, particles, time_: DSMC settings (None: the scene's
-    ``[dsmc]`` table or the DSMC defaults); time_ in reduced time units.  Errors that concern
-    the scene (SceneError, SolverError, ValueError from the DSMC's argument checks, a closure
-    without steady state) come back as a failed dataset; programming errors propagate.
-    """
-    from .scene import SceneError
-
-    if method not in METHODS:
-        raise ValueError(f"method = {method!r}: allowed are {', '.join(METHODS)}")
-    t0 = time.perf_counter()
-    try:
-        if method == "closure":
-            from .closure import closure_dataset
-            return closure_dataset(scene)
-        if method == "grid":
-            from .solver import SolverError, solve
-            try:
-                return solve(scene, preset=preset or "standard", progress=progress)
-            except SolverError as exc:
-                return failed_dataset(scene, method, f"grid: {exc}", time.perf_counter() - t0)
-        from dsmc_check.homogeneous import run
-        return run(scene, particles=particles, time=time_, seed=seed, progress=bool(progress))
-    except (SceneError, ValueError, ArithmeticError) as exc:
-        return failed_dataset(scene, method, f"{method}: {type(exc).__name__}: {exc}",
-                              time.perf_counter() - t0)
-
-
 def run_task(task: dict) -> dict:
     """Compute one sweep task and write its point file atomically; return a summary dict.
 
@@ -98,6 +52,7 @@ def run_task(task: dict) -> dict:
     """
     import numpy as np
 
+    from .api import failed_dataset, solve_or_fail
     from .dataset import STATUS_FAILED, write_dataset
     from .scene import Scene
 
@@ -105,8 +60,9 @@ def run_task(task: dict) -> dict:
     t0 = time.perf_counter()
     scene = Scene.from_dict(json.loads(task["scene"]), name=task.get("name", "point"))
     try:
-        ds = compute(scene, task["method"], preset=task.get("preset"), seed=task.get("seed"),
-                     particles=task.get("particles"), time_=task.get("time"))
+        ds = solve_or_fail(scene, task["method"], preset=task.get("preset"),
+                           seed=task.get("seed"), particles=task.get("particles"),
+                           time=task.get("time"), progress=False)
     except Exception as exc:  # noqa: BLE001 - a failed point must not stop the sweep
         tb = traceback.format_exc(limit=3).strip().splitlines()
         ds = failed_dataset(scene, task["method"],

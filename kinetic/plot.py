@@ -28,10 +28,15 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["plot_file", "plot_dataset", "label", "cli_plot", "add_arguments"]
+__all__ = ["plot_file", "plot_dataset", "label"]
 
-_STYLE = {"closure": dict(ls="--", marker=None), "grid": dict(ls="-", marker="o", ms=3),
-          "dsmc": dict(ls="none", marker="s", ms=3, mfc="none")}
+
+
+def _style(method: str) -> dict:
+    """Matplotlib style of a registered method (without its legend label)."""
+    from .methods import METHODS
+    m = METHODS.get(method)
+    return {k: v for k, v in (m.style if m else {}).items() if k != "label"}
 
 
 def _mpl():
@@ -94,7 +99,7 @@ def _pdf_figure(ds, plt, what: str):
             if what != "component":
                 y = y / s
             y = np.where(y > 0, y, np.nan)
-            st = dict(_STYLE.get(m, {}))
+            st = _style(m)
             ax.semilogy(x, y, label=m, **st)
         ax.set_ylim(bottom=1e-9 if what == "component" else 1e-9)
         ax.set_title(f"species {sp}")
@@ -230,7 +235,7 @@ def _sweep_figure(ds, plt, var: str, x: str | None = None, hue: str | None = Non
                 if h is not None:
                     y = y.sel({hue: h})
                     e = e.sel({hue: h}) if e is not None else None
-                st = dict(_STYLE.get(m, {}))
+                st = _style(m)
                 lab = (f"{hue} = {h:g}" if h is not None else "") + \
                     (f" ({m})" if many else "")
                 if m == "closure" and many:
@@ -308,28 +313,3 @@ def plot_file(path, output=None, var=None, x=None, hue=None) -> list:
         else:
             stem = out.with_suffix("") if out.suffix.lower() == ".png" else out
     return plot_dataset(ds, stem, var=var, x=x, hue=hue)
-
-
-def add_arguments(p) -> None:
-    """Options of ``kinetic plot`` (path and -o come from kinetic.cli)."""
-    p.add_argument("--var", default=None, help="sweeps: variable to plot (default "
-                                               "temperature_ratio and a2)")
-    p.add_argument("--x", default=None, help="sweeps: axis on the abscissa (default: last axis)")
-    p.add_argument("--hue", default=None, help="sweeps: axis giving one curve per value")
-
-
-def cli_plot(args) -> int:
-    """``kinetic plot OUT.nc [-o PREFIX|FOLDER]``: write PNG figures, print their paths."""
-    from .cli import UserError
-
-    if not Path(args.path).is_file():
-        raise UserError(f"plot: no such file {args.path!r}")
-    try:
-        paths = plot_file(args.path, args.output, var=args.var, x=args.x, hue=args.hue)
-    except RuntimeError as exc:
-        raise UserError(str(exc)) from None
-    except (OSError, ValueError, KeyError) as exc:
-        raise UserError(f"plot: {args.path}: {' '.join(str(exc).split())}") from None
-    for p in paths:
-        print(f"wrote {p}")
-    return 0

@@ -60,7 +60,7 @@ import numpy as np
 from dsmc_check.homogeneous import run as dsmc_run
 from kinetic.closure import closure_temperatures
 from kinetic.scene import load_scene
-from kinetic.solver import solve
+from kinetic.methods.grid import solve
 
 HERE = Path.cwd() if Path.cwd().name == "notebooks" else Path.cwd() / "notebooks"
 FIG_DIR = Path(os.environ.get("KINETIC_FIGURE_DIR", HERE / "figures"))  # tests redirect it

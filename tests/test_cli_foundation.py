@@ -67,16 +67,8 @@ def test_scenes_and_table():
     assert r.returncode == 0 and r.stdout.count("\n| 0.") == 2
 
 
-def test_main_without_command_and_hooks(capsys, monkeypatch):
+def test_main_without_command_and_plan(capsys):
     assert cli.main([]) == 2
-    real = cli._import_owner
-    monkeypatch.setattr(cli, "_import_owner",
-                        lambda mod: None if mod in ("kinetic.solver", "kinetic.sweep",
-                                                    "kinetic.plan") else real(mod))
-    assert cli.main(["run"]) == 0                      # falls back to the closure
-    out = capsys.readouterr()
-    assert "T_1/T_2" in out.out and "not available yet" in out.err
-    assert cli.main(["sweep", "x.toml"]) == 2
-    assert "not available yet" in capsys.readouterr().err
     assert cli.main(["plan", "paper_fig2"]) == 0
-    assert "[system]" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "radial grid per species" in out and "J_12" in out

@@ -10,7 +10,7 @@ import xarray as xr
 from kinetic.cli import main
 from kinetic.compare import COMMON, compare, format_table, stack_methods, uncertainty
 from kinetic.dataset import STATUS_FAILED, open_dataset, write_dataset
-from kinetic.engines import compute
+from kinetic.api import solve_or_fail as compute
 from kinetic.scene import load_scene
 
 

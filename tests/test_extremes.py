@@ -79,7 +79,7 @@ SLOW_POINTS = [
 @pytest.mark.parametrize("point", SLOW_POINTS, ids=[X.label(p) for p in SLOW_POINTS])
 def test_extreme_point_against_dsmc(point):
     from dsmc_check import homogeneous as H
-    from kinetic.solver import solve
+    from kinetic.methods.grid import solve
 
     scene = X.make_scene(point)
     # the standard preset: draft leaves moment-identity residuals of ~1e-2 at some of these

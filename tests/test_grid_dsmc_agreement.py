@@ -10,7 +10,7 @@ import pytest
 
 from dsmc_check.homogeneous import run as dsmc_run
 from kinetic.scene import load_scene
-from kinetic.solver import solve
+from kinetic.methods.grid import solve
 
 
 def _sigma(ds, name):

@@ -21,7 +21,7 @@ from kinetic.operators.fokker_planck import FokkerPlanck
 from kinetic.operators.quadrature import AngleRule, ImpactRule, PartnerRule, impact_moment
 from kinetic.plan import make_plan
 from kinetic.scene import load_scene
-from kinetic.steady import SteadySolver
+from kinetic.solvers.steady import SteadySolver
 
 TINY = Resolution(partner=3, partner_range=7.0, angles=8, impact=3, azimuths=4)
 
@@ -491,7 +491,7 @@ def test_picard_positive_from_bad_start(mixture):
 
 
 def test_solve_draft_paper_default(mixture):
-    from kinetic.solver import solve
+    from kinetic.methods.grid import solve
     ds = solve(mixture, preset="draft")
     assert int(ds.status) == 0, ds.attrs["message"]
     f = ds.f.values
@@ -506,7 +506,7 @@ def test_solve_draft_paper_default(mixture):
 
 
 def test_solve_one_species_plan():
-    from kinetic.solver import solve
+    from kinetic.methods.grid import solve
     scene = load_scene("one_species_white_noise")
     ds = solve(scene, preset="draft", points=16)
     assert int(ds.status) == 0, ds.attrs["message"]
@@ -517,7 +517,8 @@ def test_solve_one_species_plan():
 
 
 def test_solve_errors(mixture):
-    from kinetic.solver import SolverError, solve
+    from kinetic.errors import SolverError
+from kinetic.methods.grid import solve
     with pytest.raises(SolverError, match="none"):
         solve(mixture.with_field("bath.recipe", "none"), preset="draft")
     with pytest.raises(SolverError, match="preset"):

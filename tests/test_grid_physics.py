@@ -19,7 +19,7 @@ from kinetic.dataset import TAIL_C
 from kinetic.grid.radial import RadialGrid
 from kinetic.operators.collision import CollisionOperator, Resolution
 from kinetic.scene import Scene, load_scene
-from kinetic.solver import solve
+from kinetic.methods.grid import solve
 
 # a fixed quadrature (independent of the presets, which the lead tunes)
 QUAD = Resolution(partner=4, partner_range=7.0, angles=12, impact=6, azimuths=8)

@@ -11,7 +11,8 @@ pytest.importorskip("matplotlib")
 from kinetic.cli import main  # noqa: E402
 from kinetic.compare import stack_methods  # noqa: E402
 from kinetic.dataset import write_dataset  # noqa: E402
-from kinetic.engines import SerialEngine, compute  # noqa: E402
+from kinetic.api import solve_or_fail as compute  # noqa: E402
+from kinetic.engines import SerialEngine  # noqa: E402
 from kinetic.plot import label, local_exponent, plot_file  # noqa: E402
 from kinetic.scene import load_scene  # noqa: E402
 from kinetic.sweep import run_sweep, sweep_from_dict  # noqa: E402
@@ -24,7 +25,7 @@ def files(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("plots")
     scene = load_scene("paper_default")
     res = {"closure": compute(scene, "closure"), "grid": compute(scene, "grid", preset="draft"),
-           "dsmc": compute(scene, "dsmc", particles=1000, time_=5.0, seed=1)}
+           "dsmc": compute(scene, "dsmc", particles=1000, time=5.0, seed=1)}
     out = {}
     for m, ds in res.items():
         write_dataset(ds, tmp / f"{m}.nc")

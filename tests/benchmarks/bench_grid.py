@@ -20,7 +20,7 @@ CHILD = r"""
 import json, sys, time
 t0 = time.perf_counter()
 from kinetic.scene import load_scene
-from kinetic.solver import solve
+from kinetic.methods.grid import solve
 t1 = time.perf_counter()
 ds = solve(load_scene(sys.argv[1]), preset=sys.argv[2])
 t2 = time.perf_counter()

@@ -56,7 +56,7 @@ def main(argv=None):
     a = ap.parse_args(argv)
 
     from kinetic.scene import load_scene
-    from kinetic.solver import solve
+    from kinetic.methods.grid import solve
 
     sc = load_scene(a.scene)
     tau = sc.mean_free_time()

@@ -151,7 +151,8 @@ def check_point(p: dict, preset: str = "draft", **overrides) -> dict:
     the solver's message) and the measured quantities."""
     import numpy as np
     from kinetic.scene import SceneError
-    from kinetic.solver import SolverError, solve
+    from kinetic.errors import SolverError
+from kinetic.methods.grid import solve
 
     bound_key = "tiny" if overrides.get("points") == TINY["points"] else preset
     out = {"point": label(p), **{k: p[k] for k in FACTORS}, "preset": preset,

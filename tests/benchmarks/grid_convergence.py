@@ -14,7 +14,8 @@ import time
 import numpy as np
 
 from kinetic.scene import load_scene
-from kinetic.solver import PRESETS, solve
+from kinetic.grid.presets import PRESETS
+from kinetic.methods.grid import solve
 
 
 def run(scene, preset, **over):

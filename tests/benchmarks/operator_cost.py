@@ -19,7 +19,7 @@ import numpy as np  # noqa: E402
 from kinetic.closure import closure_temperatures  # noqa: E402
 from kinetic.operators.collision import CollisionOperator, Resolution  # noqa: E402
 from kinetic.scene import load_scene  # noqa: E402
-from kinetic.solver import _build  # noqa: E402
+from kinetic.methods.grid_pipeline import build as _build  # noqa: E402
 
 
 def timing(scene, N, res, repeats=5):

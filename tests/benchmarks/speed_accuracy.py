@@ -6,7 +6,7 @@
 For every reference scene (``paper_default``; ``alpha02_mass50``: alpha = 0.2, m2/m1 = 50, the
 paper's DSMC bath; ``spheres_3d``) it measures
 
-* the grid solver (``kinetic.solver.solve``) at each preset and along ladders of grid points
+* the grid solver (``kinetic.methods.grid.solve``) at each preset and along ladders of grid points
   (single grids and Richardson pairs), of quadrature sizes (every quadrature size scaled together
   on one grid) and of the steady-state tolerance;
 * the DSMC (``dsmc_check.homogeneous.run``) along ladders of particle numbers and run lengths
@@ -166,7 +166,8 @@ def quad_size(res, dim):
 
 
 def run_grid(scene, kw, repeats, mode):
-    from kinetic.solver import solve, SolverError
+    from kinetic.errors import SolverError
+from kinetic.methods.grid import solve
 
     kw = dict(kw)
     preset = kw.pop("preset")
@@ -211,7 +212,7 @@ def compile_times(threads):
     """First and second call of a tiny grid solve and a tiny DSMC run in fresh subprocesses,
     with an empty numba cache (compile) and with the warm shared cache (cache load)."""
     code = ("import time, json; t0 = time.perf_counter()\n"
-            "from kinetic.scene import load_scene\nfrom kinetic.solver import solve\n"
+            "from kinetic.scene import load_scene\nfrom kinetic.methods.grid import solve\n"
             "from dsmc_check import homogeneous as H\n"
             "s = load_scene('paper_default'); t1 = time.perf_counter()\n"
             "r = {'import': t1 - t0}\n"
@@ -354,7 +355,7 @@ def main(argv=None):
 
     rows = []
     from kinetic.closure import closure_temperatures
-    from kinetic.solver import solve
+    from kinetic.methods.grid import solve
 
     for scene in scenes(names):
         name = scene.name

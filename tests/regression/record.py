@@ -51,7 +51,7 @@ def compute(name: str, method: str):
         preset = method.split("_", 1)[1]
         if solve:
             return solve(scene, method="grid", preset=preset)
-        from kinetic.solver import solve as grid_solve
+        from kinetic.methods.grid import solve as grid_solve
         return grid_solve(scene, preset=preset)
     t = DSMC_RUN["time_mft"] * scene.mean_free_time()
     kw = dict(particles=DSMC_RUN["particles"], time=t, seed=DSMC_RUN["seed"], progress=False)

@@ -18,7 +18,7 @@ much as the bulk.
 - Optional Picard steps (``picard_steps``; an implicit step with infinite time step,
   (diag(nu_i) - A_i^FV) f^new = gain_i(f) with the finite-volume bath matrix, an M-matrix system,
   so f^new > 0 for any positive gain). The production pipeline starts Newton directly from a
-  good guess (kinetic.solver.initial_guess): the finite-volume bath differs from the point-value
+  good guess (kinetic.methods.grid_pipeline.initial_guess): the finite-volume bath differs from the point-value
   one in the far tail, so Picard steps move the tail away from the solution.
 
 Stops when max |R| < ``tol``; reports the number of operator evaluations and the history.
@@ -132,7 +132,7 @@ class SteadySolver:
         delta = np.linalg.solve(A, b)
         return [delta[off[i]:off[i + 1]] for i in range(S)]
 
-    def solve(self, u0, tol=1e-10, picard_steps=3, max_newton=40, max_step=3.0,
+    def solve(self, u0, tol=1e-10, picard_steps=0, max_newton=40, max_step=3.0,
               dt0=None, stall=None) -> SteadyResult:
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             return self._solve(u0, tol, picard_steps, max_newton, max_step, dt0, stall)

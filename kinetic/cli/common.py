@@ -1,0 +1,77 @@
+"""What every command shares: the user-error type, scene arguments, output paths checked before
+any work, and the exit statuses.
+
+Exit statuses: 0 ok; 1 finished but not converged, failed its own checks, or interrupted;
+2 bad input (one line ``error: ...`` on stderr, no traceback, nothing computed).
+"""
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+
+__all__ = ["UserError", "EXIT_OK", "EXIT_NOT_CONVERGED", "EXIT_BAD_INPUT", "EXIT_HELP",
+           "add_scene_args", "scene_from_args", "check_output", "add_progress_arg",
+           "progress_enabled"]
+
+EXIT_OK, EXIT_NOT_CONVERGED, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_HELP = """exit status: 0 ok; 1 finished but not converged, failed its own checks, or
+interrupted (what was computed is written); 2 bad input (nothing computed)."""
+
+
+class UserError(Exception):
+    """An error caused by the user's input; reported as one line, exit status 2."""
+
+
+def add_scene_args(p: argparse.ArgumentParser) -> None:
+    """The scene argument and ``--set`` overrides."""
+    from ..scene.files import DEFAULT_SCENE
+    p.add_argument("scene", nargs="?", default=None,
+                   help=f"scene TOML file or built-in name (default: {DEFAULT_SCENE}; "
+                        "see `kinetic scenes`)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE",
+                   help="override a scene field, e.g. --set collisions.restitution=0.8 "
+                        "--set species[1].mass=2 (repeatable)")
+
+
+def scene_from_args(args):
+    """Load ``args.scene`` (path or built-in name) and apply the ``--set`` overrides."""
+    from ..scene import apply_overrides, load_scene
+    return apply_overrides(load_scene(getattr(args, "scene", None)),
+                           getattr(args, "overrides", None))
+
+
+def add_progress_arg(p: argparse.ArgumentParser) -> None:
+    """``--no-progress`` (every command that shows progress; ``--quiet`` is an alias)."""
+    p.add_argument("--no-progress", "--quiet", dest="no_progress", action="store_true",
+                   help="no progress display on stderr (it is shown only on a terminal)")
+
+
+def progress_enabled(args) -> bool:
+    """Progress on stderr: only on a terminal and without ``--no-progress``."""
+    import sys
+    return not getattr(args, "no_progress", False) and sys.stderr.isatty()
+
+
+def check_output(path, suffixes=(".nc",), what: str = "-o/--output") -> Path | None:
+    """Check an output path before any work: writable folder, not a folder itself, parent
+    not a file, a known suffix.  Returns the path (None when not given)."""
+    if path is None:
+        return None
+    p = Path(path)
+    if p.suffix.lower() not in suffixes:
+        raise UserError(f"{what} = {str(path)!r}: the file name must end in "
+                        f"{' or '.join(suffixes)} (netCDF output)")
+    if p.is_dir():
+        raise UserError(f"{what} = {str(path)!r}: is a folder; give a file name")
+    parent = p.parent if str(p.parent) else Path(".")
+    probe = parent
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
+    if probe.exists() and not probe.is_dir():
+        raise UserError(f"{what} = {str(path)!r}: {str(probe)!r} is a file, not a folder")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise UserError(f"{what} = {str(path)!r}: folder {str(probe)!r} is not writable")
+    if p.exists() and not os.access(p, os.W_OK):
+        raise UserError(f"{what} = {str(path)!r}: the file exists and is not writable")
+    return p

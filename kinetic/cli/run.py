@@ -1,0 +1,50 @@
+"""``kinetic run``: the grid solver on a scene (the default scene if none)."""
+from __future__ import annotations
+
+import sys
+
+from .common import EXIT_NOT_CONVERGED, EXIT_OK, UserError, check_output, progress_enabled
+
+__all__ = ["add_arguments", "main"]
+
+
+def add_arguments(p) -> None:
+    from ..grid.presets import PRESETS
+    p.add_argument("--preset", default=None, choices=tuple(PRESETS),
+                   help=f"accuracy preset: {', '.join(PRESETS)} (default: the scene's [grid] "
+                        "preset, else standard)")
+    p.add_argument("--points", type=int, default=None,
+                   help="points of the coarser final grid (at least 12; the finer grid keeps "
+                        "the preset's ratio)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="write a result with status 1 over an existing output file (otherwise "
+                        "it goes to <stem>.status1.nc beside it)")
+
+
+def main(args) -> int:
+    from ..api import solve
+    from ..dataset import write_dataset
+    from ..errors import SolverError
+    from ..report import grid_report
+    from .common import scene_from_args
+
+    out = check_output(args.output)
+    scene = scene_from_args(args)
+    show = progress_enabled(args)
+    try:
+        ds = solve(scene, method="grid", preset=args.preset, points=args.points, progress=show)
+    except SolverError as exc:
+        raise UserError(str(exc)) from None
+    if show:
+        sys.stderr.write("\n")
+    print(grid_report(ds, scene))
+    status = int(ds["status"])
+    if out is not None:
+        target = out
+        if status != 0 and out.exists() and not args.overwrite:
+            target = out.with_name(out.stem + ".status1.nc")
+            print(f"note: status {status}: {out} exists and is kept; the result goes to "
+                  f"{target} (use --overwrite to replace)", file=sys.stderr)
+        write_dataset(ds, target)
+        print(f"wrote {target}")
+    return EXIT_OK if status == 0 else EXIT_NOT_CONVERGED

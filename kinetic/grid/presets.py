@@ -1,0 +1,113 @@
+"""Accuracy presets of the grid solver and the one place where its options are resolved.
+
+A preset fixes the two final grid sizes, the quadrature sizes, the tolerance, the sizing pass
+and the error checks.  The discretisation error is fourth order in the grid step (log-f
+interpolation, fourth-order differences and weights; docs/numerics.md), so the two grids of a
+preset give a Richardson extrapolation X2 + (X2 - X1) / ((N2/N1)^4 - 1), and |X2 - X1| is the
+(conservative) grid part of the error.  The quadrature part is |X(res+) - X(res)| on the coarser
+grid with every quadrature size increased (:func:`refined`).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..errors import SolverError
+from ..operators.collision import Resolution
+
+__all__ = ["Preset", "PRESETS", "refined", "resolve_preset", "scene_options", "MIN_POINTS",
+           "DEFAULT_LATTICE_SEED"]
+
+#: fewest points per grid the fourth-order stencils allow
+MIN_POINTS = 12
+#: seed of the random shifts of the angular lattice (``randomisations``; ``[grid] seed``)
+DEFAULT_LATTICE_SEED = 12345
+
+
+@dataclass(frozen=True)
+class Preset:
+    """Accuracy preset: grid sizes of the final solves, quadrature sizes, tolerance."""
+
+    points: tuple = (48, 96)
+    resolution: Resolution = Resolution()
+    tol: float = 1e-10
+    sizing_points: int = 32       # 0: no sizing pass (grids sized from the start's tail)
+    randomisations: int = 0
+    tail_depth: float = 1e-22
+    quadrature_check: bool = True  # estimate the quadrature error with a refined rule
+    residual_limit: float = 1e-2   # largest accepted |residual| of the exact moment identities
+    max_iterations: int = 80       # Newton steps of the pseudo-transient fallback
+    lattice_seed: int = DEFAULT_LATTICE_SEED
+
+
+PRESETS = {
+    "quick": Preset(points=(12, 16), resolution=Resolution(4, 7.0, 8, 4, 6), tol=1e-8,
+                    sizing_points=0, quadrature_check=False),
+    "draft": Preset(points=(16, 24), resolution=Resolution(4, 7.0, 12, 4, 6), tol=1e-9,
+                    sizing_points=16),
+    "standard": Preset(points=(24, 48), resolution=Resolution(4, 7.0, 12, 6, 8), tol=1e-10,
+                       sizing_points=24),
+    "fine": Preset(points=(48, 96), resolution=Resolution(6, 7.0, 24, 10, 12), tol=1e-11,
+                   sizing_points=32),
+}
+
+
+def refined(res: Resolution) -> Resolution:
+    """The quadrature used to estimate the quadrature error of ``res``."""
+    return Resolution(res.partner + 2, res.partner_range, res.angles + 6, res.impact + 4,
+                      res.azimuths + 4)
+
+
+def resolve_preset(name, overrides: dict) -> Preset:
+    """The preset ``name`` (or a Preset) with ``overrides`` applied: ``points`` (int or tuple),
+    any field of :class:`Preset` or of :class:`Resolution`.  Unknown options raise."""
+    if isinstance(name, Preset):
+        p = name
+    else:
+        if name not in PRESETS:
+            raise SolverError(f"preset = {name!r}: allowed are {', '.join(PRESETS)}")
+        p = PRESETS[name]
+    overrides = dict(overrides)
+    res_keys = {k: overrides.pop(k) for k in list(overrides) if k in Resolution.__dataclass_fields__}
+    if res_keys:
+        p = replace(p, resolution=replace(p.resolution, **res_keys))
+    if "points" in overrides and overrides["points"] is not None:
+        pts = overrides.pop("points")
+        pts = (int(pts),) if np.isscalar(pts) else tuple(int(x) for x in pts)
+        if any(x < MIN_POINTS for x in pts):
+            raise SolverError(f"points = {pts}: each grid needs at least {MIN_POINTS} points")
+        p = replace(p, points=pts)
+    overrides.pop("points", None)
+    for k in list(overrides):
+        if k in Preset.__dataclass_fields__ and overrides[k] is not None:
+            p = replace(p, **{k: overrides.pop(k)})
+    if overrides:
+        raise SolverError(f"unknown solver option(s): {', '.join(overrides)}")
+    return p
+
+
+#: [grid] scene keys -> solver option names
+_SCENE_KEYS = {"points": "points", "tail_depth": "tail_depth", "c_max": "c_max",
+               "tolerance": "tol", "randomisations": "randomisations",
+               "max_iterations": "max_iterations", "seed": "lattice_seed"}
+
+
+def scene_options(scene, preset=None, points=None, **given) -> tuple[str, dict]:
+    """The preset name and solver options for ``scene``: explicit arguments first, then the
+    scene's ``[grid]`` table, then the preset's defaults.  ``points`` scales the preset's grid
+    family so that its coarser grid has that many points (the command line's ``--points``)."""
+    table = dict(getattr(scene, "grid", {}) or {})
+    preset = preset or table.get("preset", "standard")
+    if not isinstance(preset, Preset) and preset not in PRESETS:
+        raise SolverError(f"preset = {preset!r}: allowed are {', '.join(PRESETS)}")
+    over = {k: v for k, v in given.items() if v is not None}
+    if points is not None:
+        if points < MIN_POINTS:
+            raise SolverError(f"points = {points}: each grid needs at least {MIN_POINTS} points")
+        base = resolve_preset(preset, {}).points
+        over["points"] = tuple(points * x // base[0] for x in base)
+    for key, name in _SCENE_KEYS.items():
+        if key in table and name not in over:
+            over[name] = table[key]
+    return preset, over

@@ -1,0 +1,1 @@
+"""Solvers of the discrete equations: steady states (Newton with pseudo-transient continuation)."""
