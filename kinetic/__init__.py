@@ -1,8 +1,8 @@
-"""kinetic: steady states of the driven homogeneous Boltzmann equation for granular mixtures.
+"""kinetic: kinetic theory of driven granular mixtures (grid solver, DSMC, Maxwellian closure).
 
-Grid solver, DSMC cross-check (``dsmc_check``) and the Maxwellian closure, sharing one scene
-format (:mod:`kinetic.scene`) and one output schema (:mod:`kinetic.dataset`).
-Physics: shared/PHYSICS.md.
+The front door is :func:`kinetic.solve` (``kinetic.api``); scenes come from
+:func:`kinetic.load_scene`.  Both are imported on first use, so ``import kinetic`` is cheap.
+Methods: :data:`kinetic.methods.METHODS`; physics and numerics: ``docs/``.
 """
 from importlib import metadata as _metadata
 
@@ -11,6 +11,16 @@ try:
 except _metadata.PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0.1.0"
 
-from .scene import DEFAULT_SCENE, Scene, SceneError, builtin_scenes, load_scene  # noqa: E402
+__all__ = ["__version__", "solve", "Scene", "SceneError", "SolverError", "load_scene",
+           "builtin_scenes", "DEFAULT_SCENE"]
 
-__all__ = ["__version__", "Scene", "SceneError", "load_scene", "builtin_scenes", "DEFAULT_SCENE"]
+_LAZY = {"solve": "kinetic.api", "Scene": "kinetic.scene", "load_scene": "kinetic.scene",
+         "builtin_scenes": "kinetic.scene", "DEFAULT_SCENE": "kinetic.scene",
+         "SceneError": "kinetic.errors", "SolverError": "kinetic.errors"}
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        import importlib
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'kinetic' has no attribute {name!r}")

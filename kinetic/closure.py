@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .physics import bath_coefficients
 from .scene import Scene, SceneError
 
 __all__ = ["ClosureResult", "BatchClosureResult", "NoSteadyState", "cooling_terms",
@@ -371,17 +372,12 @@ def closure_table(scene: Scene, mass_ratios, alphas) -> np.ndarray:
     mr, al = mr.ravel(), al.ravel()
     args = scene_arrays(scene)
     dim = args.pop("dimension")
-    P, S = mr.size, scene.n_species
+    P = mr.size
     m = np.tile(args["masses"], (P, 1))
     m[:, 1] = m[:, 0] / mr
-    if scene.bath.recipe == "1":
-        beta = scene.bath.rate / m
-    else:
-        beta = np.tile(args["friction"], (P, 1))
-    if scene.bath.recipe == "white_noise":
-        diff = np.tile(args["diffusion"], (P, 1))
-    else:
-        diff = beta * scene.bath_temperature / m
+    beta, diff = bath_coefficients(scene.bath.recipe, scene.bath.rate, scene.bath_temperature,
+                                   m, scene.bath.noise)
+    diff = np.broadcast_to(diff, m.shape).copy()
     res = closure_temperatures_batch(m, args["diameters"], args["densities"], al, beta, diff, dim)
     if not res.converged.all():
         raise RuntimeError("closure did not converge at some table points")

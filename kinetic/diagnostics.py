@@ -17,6 +17,7 @@ import numpy as np
 from .dataset import COMPONENT_EDGES, SPEED_EDGES, TAIL_C
 from .kernels.collision import weak_moments_pair
 from .operators.quadrature import AngleRule, ImpactRule, PartnerRule
+from .physics import maxwellian_log
 
 
 @dataclass
@@ -46,10 +47,6 @@ def moments(grid, u, mass: float) -> Moments:
                    float(v2), float(v4))
 
 
-def _maxwellian_log(d, n, m, T, v):
-    return np.log(n) + 0.5 * d * np.log(m / (2 * np.pi * T)) - m * v ** 2 / (2 * T)
-
-
 def tails(grid, u, mass: float, mom: Moments, c=TAIL_C, depth: float = 1e-12):
     """phi(c), b(c), R(c) at reduced speeds ``c`` (NaN beyond the grid) and the reduced speed
     where f/f(0) first falls to ``depth`` (NaN if the grid does not reach it)."""
@@ -61,7 +58,7 @@ def tails(grid, u, mass: float, mom: Moments, c=TAIL_C, depth: float = 1e-12):
     phi = l0 - lf
     dlf = grid.dlog_f(u, v)
     b = np.where(phi > 0, -dlf * v / np.where(phi > 0, phi, 1.0), np.nan)
-    R = np.exp(lf - _maxwellian_log(grid.dim, mom.density, mass, mom.temperature, v))
+    R = np.exp(lf - maxwellian_log(grid.dim, mom.density, mass, mom.temperature, v))
     for arr in (phi, b, R):
         arr[~inside] = np.nan
     vv = np.linspace(0.0, grid.v_max, 4 * grid.points + 1)

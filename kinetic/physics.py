@@ -9,7 +9,8 @@ import math
 
 import numpy as np
 
-__all__ = ["angular_b", "mean_speed_factor", "mean_free_time", "bath_coefficients", "RECIPES"]
+__all__ = ["angular_b", "mean_speed_factor", "mean_free_time", "bath_coefficients",
+           "maxwellian_log", "RECIPES"]
 
 #: bath recipes: "1" (friction gamma/m_i), "2" (friction beta), "white_noise", "none"
 RECIPES = ("1", "2", "white_noise", "none")
@@ -64,3 +65,10 @@ def bath_coefficients(recipe: str, rate: float, temperature: float, masses,
     if recipe == "white_noise":
         return beta, 0.5 * np.array(noise, dtype=np.float64)
     return beta, beta * temperature / m
+
+
+def maxwellian_log(d: int, density, mass, temperature, v):
+    """``ln f_M(v) = ln n + (d/2) ln(m / (2 pi T)) - m v^2 / (2 T)`` (velocity units of the
+    scene; f per unit velocity volume).  docs/physics.md, "observables"."""
+    return (np.log(density) + 0.5 * d * np.log(mass / (2 * np.pi * temperature))
+            - mass * v ** 2 / (2.0 * temperature))

@@ -177,6 +177,31 @@ def _tail_figure(ds, plt):
     return fig
 
 
+def _methods_figure(ds, plt):
+    """Partial temperatures of every method of a compare dataset, with one-sigma bars."""
+    from .methods import METHODS
+    fig, ax = plt.subplots(figsize=(4.8, 3.6))
+    methods = [str(m) for m in ds["method"].values]
+    species = [str(s) for s in ds["species"].values]
+    x = np.arange(len(species))
+    width = 0.8 / max(1, len(methods))
+    for k, m in enumerate(methods):
+        y = ds["temperature"].sel({"method": m}).values
+        err = (ds["temperature_stderr"].sel({"method": m}).values
+               if "temperature_stderr" in ds else None)
+        lab = METHODS[m].style.get("label", m) if m in METHODS else m
+        ax.bar(x + (k - (len(methods) - 1) / 2) * width, y, width, yerr=err, capsize=2,
+               label=lab)
+    ax.set_xticks(x, species)
+    ax.axhline(1.0, color="k", ls=":", lw=1, label="bath temperature")
+    ax.set_ylabel("partial temperature T_i / T_b")
+    ax.set_xlabel("species")
+    ax.legend(fontsize=8)
+    fig.suptitle(_title(ds), fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
 def _closure_figure(ds, plt):
     fig, ax = plt.subplots(figsize=(4.5, 3.6))
     names = [str(s) for s in ds["species"].values]
@@ -286,7 +311,8 @@ def plot_dataset(ds, stem, var: str | None = None, x: str | None = None,
         if "f" in ds or "tail_exponent" in ds or "speed_counts" in ds:
             figs.append(("tail", _tail_figure(ds, plt)))
         if not figs and "temperature" in ds:
-            figs.append(("temperature", _closure_figure(ds, plt)))
+            figs.append(("temperature", _methods_figure(ds, plt) if "method" in ds.dims
+                         else _closure_figure(ds, plt)))
     paths = []
     for kind, fig in figs:
         p = stem.with_name(f"{stem.name}_{kind}.png")

@@ -18,7 +18,8 @@ from kinetic.kernels.collision import (_interp, interp_log, pad_log, stencil,
                                        stencil_matrix)
 from kinetic.operators.collision import CollisionOperator, Resolution
 from kinetic.operators.fokker_planck import FokkerPlanck
-from kinetic.operators.quadrature import AngleRule, ImpactRule, PartnerRule, impact_moment
+from kinetic.operators.quadrature import AngleRule, ImpactRule, PartnerRule
+from kinetic.physics import angular_b
 from kinetic.plan import make_plan
 from kinetic.scene import load_scene
 from kinetic.solvers.steady import SteadySolver
@@ -194,14 +195,14 @@ class TestQuadrature:
         vector identity int ds Theta (s.g)^2 s = B_3 ghat; unit vectors with s.ghat > 0."""
         for shift in (0.5, 0.21):
             r = ImpactRule.build(d, 4, kick, azimuths=8, shift=shift)
-            assert abs(r.W.sum() - impact_moment(d, 1)) < 1e-13
-            assert abs(impact_moment(d, 1) - (2.0 if d == 2 else np.pi)) < 1e-14
+            assert abs(r.W.sum() - angular_b(1, d)) < 1e-13
+            assert abs(angular_b(1, d) - (2.0 if d == 2 else np.pi)) < 1e-14
             assert np.allclose(r.sx ** 2 + r.sy ** 2 + r.sz ** 2, 1.0)
             assert np.all(r.sx > 0) and np.all(r.W > 0)
-            assert abs(r.W @ r.sx ** 2 / impact_moment(d, 3) - 1.0) < 5e-5
+            assert abs(r.W @ r.sx ** 2 / angular_b(3, d) - 1.0) < 5e-5
             assert abs(r.W @ (r.sx * r.sy)) < 1e-13 and abs(r.W @ (r.sx * r.sz)) < 1e-13
-        assert abs(impact_moment(2, 3) - 4.0 / 3.0) < 1e-14
-        assert abs(impact_moment(3, 3) - np.pi / 2) < 1e-14
+        assert abs(angular_b(3, 2) - 4.0 / 3.0) < 1e-14
+        assert abs(angular_b(3, 3) - np.pi / 2) < 1e-14
 
 
 def _avg(d, fun, n=200):
@@ -518,7 +519,7 @@ def test_solve_one_species_plan():
 
 def test_solve_errors(mixture):
     from kinetic.errors import SolverError
-from kinetic.methods.grid import solve
+    from kinetic.methods.grid import solve
     with pytest.raises(SolverError, match="none"):
         solve(mixture.with_field("bath.recipe", "none"), preset="draft")
     with pytest.raises(SolverError, match="preset"):

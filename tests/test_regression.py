@@ -2,7 +2,12 @@
 
 ``tests/regression/baseline.json`` holds the outputs recorded by ``tests/regression/record.py``
 (closure; grid at ``quick`` and ``standard``; a short fixed-seed DSMC).  Each entry is
-recomputed and compared to 1e-12 relative (bit-identical where the arithmetic is unchanged).
+recomputed and compared to 1e-12 relative, or 1e-14 absolute for quantities that are
+differences near zero (residuals, the cooling rate of an elastic mixture): B_1 is computed by
+one function now, and the collision quadrature's normalisation changed in its last bit
+(2.0 -> 1.9999999999999998 in 2-D), which moves such differences by about 1e-16.  The local
+tail exponent d ln(phi)/d ln(c) is a numerical derivative of ln(phi) where phi is small; it
+amplifies the same last-bit change to about 1e-11 relative, so it is compared to 1e-9.
 The ``standard`` grid solves of all scenes are ``slow``; the default scene's is always run, so
 its known value (T_1/T_2 = 0.48019...) is pinned by the fast tier.
 """
@@ -21,6 +26,9 @@ import record  # noqa: E402
 
 BASELINE = json.loads((HERE / "baseline.json").read_text())
 RTOL = 1e-12
+ATOL = 1e-14
+#: variables computed by numerical differentiation of small differences
+LOOSE = {"tail_exponent": 1e-9}
 
 
 def _cases():
@@ -31,10 +39,10 @@ def _cases():
                            marks=[pytest.mark.slow] if slow else [])
 
 
-def _close(a, b) -> bool:
+def _close(a, b, rtol=RTOL) -> bool:
     if a is None or b is None:
         return a is None and b is None
-    return a == b or abs(a - b) <= RTOL * max(abs(a), abs(b))
+    return a == b or abs(a - b) <= max(rtol * max(abs(a), abs(b)), ATOL)
 
 
 @pytest.mark.parametrize("scene,method", list(_cases()))
@@ -48,7 +56,8 @@ def test_numbers_do_not_move(scene, method):
     got = record.numbers(record.compute(scene, method))
     missing = sorted(set(want) - set(got))
     assert not missing, f"variables gone: {missing}"
-    moved = {k: (w, g) for k in want for w, g in zip(want[k], got[k]) if not _close(w, g)}
+    moved = {k: (w, g) for k in want for w, g in zip(want[k], got[k])
+             if not _close(w, g, LOOSE.get(k, RTOL))}
     assert not moved, f"{len(moved)} variables moved, e.g. {dict(list(moved.items())[:3])}"
     for k in want:
         assert len(want[k]) == len(got[k]), f"{k}: shape changed"

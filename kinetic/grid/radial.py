@@ -105,5 +105,5 @@ class RadialGrid:
 
     def maxwellian_log(self, density: float, mass: float, temperature: float) -> np.ndarray:
         """Nodal log f of a Maxwellian n (m / 2 pi T)^(d/2) exp(-m v^2 / 2T)."""
-        return (np.log(density) + 0.5 * self.dim * np.log(mass / (2 * np.pi * temperature))
-                - mass * self.nodes ** 2 / (2.0 * temperature))
+        from ..physics import maxwellian_log
+        return maxwellian_log(self.dim, density, mass, temperature, self.nodes)

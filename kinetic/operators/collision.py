@@ -23,7 +23,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..grid.radial import RadialGrid
 from ..kernels.collision import gain_pair, interp_log, stencil_matrix
 from .quadrature import AngleRule, ImpactRule, PartnerRule
 

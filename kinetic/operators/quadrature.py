@@ -13,14 +13,9 @@ B_k from PHYSICS.md section 3.
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.special import gamma
 
 from ..grid.radial import sphere_area
-
-
-def impact_moment(dim: int, k: int) -> float:
-    """B_k = int ds Theta(s.g)(s.g)^k = pi^((d-1)/2) Gamma((k+1)/2) / Gamma((k+d)/2)."""
-    return np.pi ** ((dim - 1) / 2) * gamma((k + 1) / 2) / gamma((k + dim) / 2)
+from ..physics import angular_b
 
 
 @dataclass(frozen=True)
@@ -140,5 +135,5 @@ class ImpactRule:
             WX = np.repeat(wx[:, None], azimuths, axis=1) * (2.0 * np.pi / azimuths)
             r = np.sqrt(1.0 - X ** 2)
             sx, sy, sz, wt = X.ravel(), (r * np.cos(P)).ravel(), (r * np.sin(P)).ravel(), WX.ravel()
-        wt = wt * impact_moment(dim, 1) / wt.sum()
+        wt = wt * angular_b(1, dim) / wt.sum()
         return cls(sx, sy, sz, wt)

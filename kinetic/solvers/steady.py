@@ -22,6 +22,8 @@ much as the bulk.
   one in the far tail, so Picard steps move the tail away from the solution.
 
 Stops when max |R| < ``tol``; reports the number of operator evaluations and the history.
+``_solve`` is longer than 80 lines because the Newton and pseudo-transient branches share
+the accept/reject bookkeeping of one loop; split, they would pass eight values back and forth.
 """
 from dataclasses import dataclass, field
 

@@ -1,4 +1,9 @@
-"""Assembly of a sweep's point files into one dataset with the sweep axes as coordinates."""
+"""Assembly of a sweep's point files into one dataset with the sweep axes as coordinates.
+
+``assemble`` is longer than 80 lines because it fills every variable of every method at once
+from the point files (one pass over the files); it is the next piece to split (it should reuse
+:func:`kinetic.compare.stack_methods` per point).
+"""
 from __future__ import annotations
 
 import json

@@ -152,7 +152,7 @@ def check_point(p: dict, preset: str = "draft", **overrides) -> dict:
     import numpy as np
     from kinetic.scene import SceneError
     from kinetic.errors import SolverError
-from kinetic.methods.grid import solve
+    from kinetic.methods.grid import solve
 
     bound_key = "tiny" if overrides.get("points") == TINY["points"] else preset
     out = {"point": label(p), **{k: p[k] for k in FACTORS}, "preset": preset,

@@ -167,7 +167,7 @@ def quad_size(res, dim):
 
 def run_grid(scene, kw, repeats, mode):
     from kinetic.errors import SolverError
-from kinetic.methods.grid import solve
+    from kinetic.methods.grid import solve
 
     kw = dict(kw)
     preset = kw.pop("preset")
