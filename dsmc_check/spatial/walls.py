@@ -1,0 +1,317 @@
+"""Numba kernels of the walled box under gravity (the paper's Sec. IV; docs: SPATIAL.md section 2).
+
+Geometry: the vertical axis is the LAST coordinate (``y`` in 2-D, index ``d - 1``); the other axes
+are periodic with lengths ``box[k]``.  Gravity ``g >= 0`` acts along ``-y``.  The bottom wall is
+either flat at ``y = 0`` (thermal) or moves as ``Y_w(t) = A sin(omega t)`` (harmonic; the particles
+then live in ``Y_w(t) <= y <= L_y``); the top wall at ``y = L_y`` is flat and elastic.
+
+Free flight between events is exact (constant acceleration):
+``y(t + s) = y + v_y s - g s^2 / 2``, ``v_y(t + s) = v_y - g s``, horizontal ``x + v_x s``.
+Wall collisions are found exactly within the streaming step:
+
+* flat walls: closed-form roots of the parabola, written in the cancellation-free forms
+  ``s = 2 y / (sqrt(v_y^2 + 2 g y) - v_y)`` (floor, ``v_y <= 0``), ``(v_y + sqrt(.))/g``
+  (floor, ``v_y > 0``) and ``s = 2 h / (v_y + sqrt(v_y^2 - 2 g h))`` (ceiling, ``h = L_y - y``);
+* harmonic wall: the first root of the gap ``f(s) = y(t+s) - Y_w(t+s)``, whose second derivative
+  is bounded, ``|f''| <= M = g + A omega^2``.  Conservative advancement: from a point with gap
+  ``f > 0`` and gap velocity ``f'``, the gap stays above ``f + f' u - M u^2 / 2``, so no crossing
+  can occur before ``u* = (f' + sqrt(f'^2 + 2 M f)) / M`` and one advances by ``u*`` (no root can
+  be skipped).  Near a transversal root the steps converge quadratically (error ``O(f^2)``);
+  the root is accepted when ``f <= HARMONIC_TOL`` (1e-10 length units) with ``f' < 0``.
+  A cheap test rejects most particles first: ``y(t+s)`` is concave, so if ``min(y(t), y(t+dt))
+  > A`` no crossing can occur in the step.  At most ``HARMONIC_MAXIT`` advancement steps per
+  search (a near-grazing approach); the search then accepts the contact (the gap is below
+  ~1e-8 there) and counts it in ``n_wall_flags[1]``.
+
+Wall laws (velocities after the collision; ``U`` uniform, ``Z`` standard normal deviates):
+
+* thermal, mass-aware (default): flux-weighted ``P(v_y) = (m v_y / T_w) exp(-m v_y^2 / (2 T_w))``,
+  i.e. ``v_y = sqrt(-2 (T_w/m) ln(1 - U))``, and ``v_x = sqrt(T_w / m) Z`` (every horizontal
+  component), the wall that imposes the temperature ``T_w`` on every species;
+* thermal, mass-blind (the paper's printed law): the same with ``m = 1`` for every species (it
+  gives the velocity variance T_w, i.e. kinetic temperature ``m_i T_w``);
+* harmonic (infinite-mass wall): ``v_y' = -alpha_w v_y + (1 + alpha_w) V_w``, ``V_w = A omega
+  cos(omega t)``; horizontal components unchanged;
+* top wall: elastic, ``v_y' = -v_y``.
+
+Energy bookkeeping: the mechanical energy ``m |v|^2 / 2 + m g y`` of a particle is conserved in
+free flight, so the energy the walls inject into species ``i`` is the sum of the kinetic-energy
+jumps at its wall collisions, accumulated in ``e_wall[i]`` (positions do not jump at a collision;
+the rare fallback that puts a particle back on the wall adds its potential-energy change too).
+
+Random numbers: the xoshiro256** generator and ziggurat normals of ``dsmc_check.kernels``.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ..kernels import JIT_INLINE, JIT_OPTIONS, rng_exponential, rng_normal
+
+__all__ = ["BOTTOM_THERMAL", "BOTTOM_THERMAL_MASS_BLIND", "BOTTOM_HARMONIC", "HARMONIC_TOL",
+           "HARMONIC_MAXIT", "MAX_WALL_EVENTS", "floor_time", "ceiling_time", "harmonic_time",
+           "wall_position", "stream_walled", "check_inside", "mechanical_energy"]
+
+#: bottom-wall kinds (integer codes passed to the kernels)
+BOTTOM_THERMAL = 0
+BOTTOM_THERMAL_MASS_BLIND = 1
+BOTTOM_HARMONIC = 2
+#: gap below which a harmonic-wall crossing is accepted (length units)
+HARMONIC_TOL = 1e-10
+#: conservative-advancement steps per harmonic-wall search
+HARMONIC_MAXIT = 200
+#: wall events per particle and streaming step before the particle is put back on the wall
+MAX_WALL_EVENTS = 64
+
+_INF = math.inf
+
+
+@njit(**JIT_INLINE)
+def floor_time(y, vy, g):
+    """First ``s > 0`` at which ``y + vy s - g s^2/2`` reaches 0 (flat floor), ``y >= 0``.
+
+    Cancellation-free roots (see module docstring); ``inf`` if never reached (``g = 0``,
+    ``vy >= 0``); 0 for a particle on the floor moving down.
+    """
+    if g > 0.0:
+        disc = vy * vy + 2.0 * g * max(y, 0.0)
+        sq = math.sqrt(disc)
+        if vy <= 0.0:
+            den = sq - vy
+            if den <= 0.0:
+                return 0.0
+            return 2.0 * max(y, 0.0) / den
+        return (vy + sq) / g
+    if vy < 0.0:
+        return max(y, 0.0) / (-vy)
+    return _INF
+
+
+@njit(**JIT_INLINE)
+def ceiling_time(y, vy, g, ly):
+    """First ``s > 0`` at which ``y + vy s - g s^2/2`` reaches ``ly`` (``y <= ly``), or ``inf``."""
+    if vy <= 0.0:
+        return _INF
+    h = max(ly - y, 0.0)
+    disc = vy * vy - 2.0 * g * h
+    if disc < 0.0:
+        return _INF
+    return 2.0 * h / (vy + math.sqrt(disc))
+
+
+@njit(**JIT_INLINE)
+def wall_position(t, amp, omega):
+    """``(Y_w, V_w) = (A sin(omega t), A omega cos(omega t))`` of the harmonic wall."""
+    ph = omega * t
+    return amp * math.sin(ph), amp * omega * math.cos(ph)
+
+
+@njit(**JIT_INLINE)
+def harmonic_time(t, y, vy, g, amp, omega, h):
+    """First crossing ``s`` in ``(0, h]`` of the particle's parabola with ``A sin(omega t)``.
+
+    Particle at ``(y, vy)`` at time ``t``, on or above the wall.  Conservative advancement with
+    the bound ``|f''| <= g + A omega^2`` (module docstring).  Returns ``(s, flag)``:
+    ``s = inf`` when there is no crossing in the step, ``flag = 1`` when the search stopped at
+    ``HARMONIC_MAXIT`` steps (contact accepted), else 0.
+    """
+    yh = y + vy * h - 0.5 * g * h * h
+    if min(y, yh) > amp:
+        return _INF, 0
+    mb = g + amp * omega * omega
+    s = 0.0
+    for _ in range(HARMONIC_MAXIT):
+        yw, vw = wall_position(t + s, amp, omega)
+        f = y + vy * s - 0.5 * g * s * s - yw
+        fp = vy - g * s - vw
+        if f <= HARMONIC_TOL and fp < 0.0:
+            return s, 0
+        f = max(f, 0.0)
+        if mb > 0.0:
+            step = (fp + math.sqrt(fp * fp + 2.0 * mb * f)) / mb
+        else:
+            step = _INF if fp >= 0.0 else f / (-fp)
+        if step <= 0.0:
+            # resting exactly on the wall with zero gap velocity: the next instant decides
+            step = 1e-3 * h
+        s += step
+        if s > h:
+            return _INF, 0
+    return s, 1
+
+
+@njit(**JIT_INLINE)
+def _thermal_kick(vel, a, d, sd, rs, ki, wi, fi):
+    """Thermal-wall re-emission of particle ``a`` with per-component deviation ``sd``
+    (``sqrt(T_w/m)``, or ``sqrt(T_w)`` for the mass-blind wall): ``v_y`` Rayleigh (flux-weighted
+    Maxwellian), horizontal components Gaussian.  Returns ``|v'|^2 - |v|^2``."""
+    old = 0.0
+    new = 0.0
+    for c in range(d - 1):
+        old += vel[a, c] * vel[a, c]
+        v = sd * rng_normal(rs, ki, wi, fi)
+        vel[a, c] = v
+        new += v * v
+    old += vel[a, d - 1] * vel[a, d - 1]
+    vy = sd * math.sqrt(2.0 * rng_exponential(rs))
+    vel[a, d - 1] = vy
+    new += vy * vy
+    return new - old
+
+
+@njit(**JIT_INLINE)
+def _stream_one(pos, vel, a, t, dt, g, box, kind, sd_wall, amp, omega, alpha_w,
+                rs, ki, wi, fi, flags):
+    """Advance particle ``a`` from ``t`` to ``t + dt`` with walls and gravity.
+
+    Returns ``(de, n_hits)``: kinetic-energy jump per unit mass (``|v'|^2 - |v|^2`` summed, times
+    1/2) from the bottom wall, and the number of bottom-wall collisions.  ``flags`` counts
+    ``[events cap reached, harmonic search cap, position clamps]``.
+    """
+    d = pos.shape[1]
+    ly = box[d - 1]
+    y = pos[a, d - 1]
+    vy = vel[a, d - 1]
+    rem = dt
+    tt = t
+    de = 0.0
+    hits = 0
+    for _ in range(MAX_WALL_EVENTS):
+        if kind == BOTTOM_HARMONIC:
+            sb, fl = harmonic_time(tt, y, vy, g, amp, omega, rem)
+            flags[1] += fl
+        else:
+            sb = floor_time(y, vy, g)
+        st = ceiling_time(y, vy, g, ly)
+        s = min(sb, st)
+        last = s > rem
+        if last:
+            s = rem
+        for c in range(d - 1):
+            pos[a, c] += vel[a, c] * s
+        y = y + vy * s - 0.5 * g * s * s
+        vy = vy - g * s
+        tt += s
+        rem -= s
+        if last:
+            rem = 0.0
+            break
+        if sb <= st:
+            hits += 1
+            if kind == BOTTOM_HARMONIC:
+                yw, vw = wall_position(tt, amp, omega)
+                y = yw
+                if vy < vw:
+                    vy1 = -alpha_w * vy + (1.0 + alpha_w) * vw
+                    de += 0.5 * (vy1 * vy1 - vy * vy)
+                    vy = vy1
+            else:
+                y = 0.0
+                vel[a, d - 1] = vy
+                de += 0.5 * _thermal_kick(vel, a, d, sd_wall, rs, ki, wi, fi)
+                vy = vel[a, d - 1]
+        else:
+            y = ly
+            vy = -vy
+    if rem > 0.0:
+        # too many wall events in one step (a particle chattering on the wall): finish the
+        # step in free flight and put it back on or above the wall, counting the energy change
+        flags[0] += 1
+        for c in range(d - 1):
+            pos[a, c] += vel[a, c] * rem
+        y1 = y + vy * rem - 0.5 * g * rem * rem
+        vy1 = vy - g * rem
+        tt += rem
+        if kind == BOTTOM_HARMONIC:
+            yw, vw = wall_position(tt, amp, omega)
+        else:
+            yw, vw = 0.0, 0.0
+        if y1 < yw:
+            de += 0.5 * (vw * vw - vy1 * vy1) + g * (yw - y1)
+            y1 = yw
+            vy1 = vw
+        y = y1
+        vy = vy1
+    # periodic horizontal wrap; vertical safety clamp (rounding only)
+    for c in range(d - 1):
+        x = pos[a, c]
+        lc = box[c]
+        if x < 0.0 or x >= lc:
+            x -= lc * math.floor(x / lc)
+            if x >= lc:
+                x = 0.0
+            pos[a, c] = x
+    if kind == BOTTOM_HARMONIC:
+        ylo, vw = wall_position(tt, amp, omega)
+    else:
+        ylo = 0.0
+    if y < ylo or y > ly:
+        flags[2] += 1
+        y1 = min(max(y, ylo), ly)
+        de += g * (y1 - y)
+        y = y1
+    pos[a, d - 1] = y
+    vel[a, d - 1] = vy
+    return de, hits
+
+
+@njit(**JIT_OPTIONS)
+def stream_walled(pos, vel, offsets, masses, t, dt, g, box, kind, t_wall, amp, omega, alpha_w,
+                  rs, ki, wi, fi, e_wall, n_wall, flags):
+    """Stream every particle from ``t`` to ``t + dt`` (gravity, bottom and top walls).
+
+    ``pos``, ``vel`` (N, d), species ``i`` in ``offsets[i]:offsets[i+1]``; ``box`` (d,) lengths
+    (last = ``L_y``); ``kind`` a ``BOTTOM_*`` code, ``t_wall`` = T_w (thermal kinds), ``amp``,
+    ``omega``, ``alpha_w`` (harmonic).  Accumulates ``e_wall[i]`` (energy injected by the bottom
+    wall into species i, energy units), ``n_wall[i]`` (its collisions) and ``flags`` (int64[3],
+    see :func:`_stream_one`).
+    """
+    ns = offsets.shape[0] - 1
+    for i in range(ns):
+        m = masses[i]
+        if kind == BOTTOM_THERMAL_MASS_BLIND:
+            sd = math.sqrt(t_wall)
+        else:
+            sd = math.sqrt(t_wall / m)
+        de_i = 0.0
+        nh = 0
+        for a in range(offsets[i], offsets[i + 1]):
+            de, h = _stream_one(pos, vel, a, t, dt, g, box, kind, sd, amp, omega, alpha_w,
+                                rs, ki, wi, fi, flags)
+            de_i += de
+            nh += h
+        e_wall[i] += m * de_i
+        n_wall[i] += nh
+
+
+@njit(**JIT_OPTIONS)
+def check_inside(pos, t, box, kind, amp, omega, tol):
+    """Number of particles outside the box at time ``t`` (beyond ``tol``)."""
+    d = pos.shape[1]
+    ly = box[d - 1]
+    ylo = 0.0
+    if kind == BOTTOM_HARMONIC:
+        ylo = amp * math.sin(omega * t)
+    bad = 0
+    for a in range(pos.shape[0]):
+        out = pos[a, d - 1] < ylo - tol or pos[a, d - 1] > ly + tol
+        for c in range(d - 1):
+            out = out or pos[a, c] < 0.0 or pos[a, c] >= box[c]
+        bad += out
+    return bad
+
+
+@njit(**JIT_OPTIONS)
+def mechanical_energy(pos, vel, offsets, masses, g, out):
+    """``out[i] = sum_a (m_i |v_a|^2 / 2 + m_i g y_a)`` over species i (energy units)."""
+    d = pos.shape[1]
+    for i in range(offsets.shape[0] - 1):
+        e = 0.0
+        for a in range(offsets[i], offsets[i + 1]):
+            v2 = 0.0
+            for c in range(d):
+                v2 += vel[a, c] * vel[a, c]
+            e += 0.5 * v2 + g * pos[a, d - 1]
+        out[i] = masses[i] * e
