@@ -2,8 +2,9 @@
 
 Geometry: the vertical axis is the LAST coordinate (``y`` in 2-D, index ``d - 1``); the other axes
 are periodic with lengths ``box[k]``.  Gravity ``g >= 0`` acts along ``-y``.  The bottom wall is
-either flat at ``y = 0`` (thermal) or moves as ``Y_w(t) = A sin(omega t)`` (harmonic; the particles
-then live in ``Y_w(t) <= y <= L_y``); the top wall at ``y = L_y`` is flat and elastic.
+either flat at ``y = 0`` (thermal) or moves as ``Y_w(t) = A (1 + sin(omega t))`` (harmonic: the
+paper's ``A sin(omega t)`` about the mean position ``y = A``, so that every coordinate stays in
+``[0, L_y)`` as the engine's cells require; heights above the wall's mean position are ``y - A``); the top wall at ``y = L_y`` is flat and elastic.
 
 Free flight between events is exact (constant acceleration):
 ``y(t + s) = y + v_y s - g s^2 / 2``, ``v_y(t + s) = v_y - g s``, horizontal ``x + v_x s``.
@@ -48,11 +49,15 @@ import math
 import numpy as np
 from numba import njit
 
+from numba import prange
+
 from ..kernels import JIT_INLINE, JIT_OPTIONS, rng_exponential, rng_normal
+from .rng import PARALLEL_OPTIONS, block_state
 
 __all__ = ["BOTTOM_THERMAL", "BOTTOM_THERMAL_MASS_BLIND", "BOTTOM_HARMONIC", "HARMONIC_TOL",
            "HARMONIC_MAXIT", "MAX_WALL_EVENTS", "floor_time", "ceiling_time", "harmonic_time",
-           "wall_position", "stream_walled", "check_inside", "mechanical_energy"]
+           "wall_position", "wall_params", "stream_walls", "check_inside", "mechanical_energy",
+           "BLOCK"]
 
 #: bottom-wall kinds (integer codes passed to the kernels)
 BOTTOM_THERMAL = 0
@@ -64,6 +69,12 @@ HARMONIC_TOL = 1e-10
 HARMONIC_MAXIT = 200
 #: wall events per particle and streaming step before the particle is put back on the wall
 MAX_WALL_EVENTS = 64
+
+#: particles per random stream (fixed, so results do not depend on the thread count)
+BLOCK = 4096
+#: layout of the mode-parameter vector ``wp`` (see :func:`wall_params`)
+WP_KIND, WP_G, WP_TW, WP_AMP, WP_OMEGA, WP_ALPHA, WP_FLAGS = 0, 1, 2, 3, 4, 5, 6
+WP_NFLAGS = 3
 
 _INF = math.inf
 
@@ -103,14 +114,15 @@ def ceiling_time(y, vy, g, ly):
 
 @njit(**JIT_INLINE)
 def wall_position(t, amp, omega):
-    """``(Y_w, V_w) = (A sin(omega t), A omega cos(omega t))`` of the harmonic wall."""
+    """``(Y_w, V_w) = (A (1 + sin(omega t)), A omega cos(omega t))`` of the harmonic wall (its
+    mean position is ``y = A``, so that the box coordinate stays in ``[0, L_y)``)."""
     ph = omega * t
-    return amp * math.sin(ph), amp * omega * math.cos(ph)
+    return amp * (1.0 + math.sin(ph)), amp * omega * math.cos(ph)
 
 
 @njit(**JIT_INLINE)
 def harmonic_time(t, y, vy, g, amp, omega, h):
-    """First crossing ``s`` in ``(0, h]`` of the particle's parabola with ``A sin(omega t)``.
+    """First crossing ``s`` in ``(0, h]`` of the particle's parabola with ``A (1 + sin(omega t))``.
 
     Particle at ``(y, vy)`` at time ``t``, on or above the wall.  Conservative advancement with
     the bound ``|f''| <= g + A omega^2`` (module docstring).  Returns ``(s, flag)``:
@@ -118,7 +130,7 @@ def harmonic_time(t, y, vy, g, amp, omega, h):
     ``HARMONIC_MAXIT`` steps (contact accepted), else 0.
     """
     yh = y + vy * h - 0.5 * g * h * h
-    if min(y, yh) > amp:
+    if min(y, yh) > 2.0 * amp:
         return _INF, 0
     mb = g + amp * omega * omega
     s = 0.0
@@ -166,8 +178,9 @@ def _stream_one(pos, vel, a, t, dt, g, box, kind, sd_wall, amp, omega, alpha_w,
                 rs, ki, wi, fi, flags):
     """Advance particle ``a`` from ``t`` to ``t + dt`` with walls and gravity.
 
-    Returns ``(de, n_hits)``: kinetic-energy jump per unit mass (``|v'|^2 - |v|^2`` summed, times
-    1/2) from the bottom wall, and the number of bottom-wall collisions.  ``flags`` counts
+    Returns ``(de, n_hits, imp)``: the mechanical-energy jump per unit mass from the bottom wall
+    (``(|v'|^2 - |v|^2)/2`` summed), the number of bottom-wall collisions and the momentum per
+    unit mass it gave along +y.  ``flags`` counts
     ``[events cap reached, harmonic search cap, position clamps]``.
     """
     d = pos.shape[1]
@@ -177,6 +190,7 @@ def _stream_one(pos, vel, a, t, dt, g, box, kind, sd_wall, amp, omega, alpha_w,
     rem = dt
     tt = t
     de = 0.0
+    imp = 0.0
     hits = 0
     for _ in range(MAX_WALL_EVENTS):
         if kind == BOTTOM_HARMONIC:
@@ -206,11 +220,13 @@ def _stream_one(pos, vel, a, t, dt, g, box, kind, sd_wall, amp, omega, alpha_w,
                 if vy < vw:
                     vy1 = -alpha_w * vy + (1.0 + alpha_w) * vw
                     de += 0.5 * (vy1 * vy1 - vy * vy)
+                    imp += vy1 - vy
                     vy = vy1
             else:
                 y = 0.0
                 vel[a, d - 1] = vy
                 de += 0.5 * _thermal_kick(vel, a, d, sd_wall, rs, ki, wi, fi)
+                imp += vel[a, d - 1] - vy
                 vy = vel[a, d - 1]
         else:
             y = ly
@@ -230,6 +246,7 @@ def _stream_one(pos, vel, a, t, dt, g, box, kind, sd_wall, amp, omega, alpha_w,
             yw, vw = 0.0, 0.0
         if y1 < yw:
             de += 0.5 * (vw * vw - vy1 * vy1) + g * (yw - y1)
+            imp += vw - vy1
             y1 = yw
             vy1 = vw
         y = y1
@@ -252,66 +269,111 @@ def _stream_one(pos, vel, a, t, dt, g, box, kind, sd_wall, amp, omega, alpha_w,
         y1 = min(max(y, ylo), ly)
         de += g * (y1 - y)
         y = y1
+    if y >= ly:
+        # the engine's cells need y < L_y: a particle exactly on the top wall moves down
+        y = ly * (1.0 - 1e-15)
     pos[a, d - 1] = y
     vel[a, d - 1] = vy
-    return de, hits
+    return de, hits, imp
 
 
-@njit(**JIT_OPTIONS)
-def stream_walled(pos, vel, offsets, masses, t, dt, g, box, kind, t_wall, amp, omega, alpha_w,
-                  rs, ki, wi, fi, e_wall, n_wall, flags):
-    """Stream every particle from ``t`` to ``t + dt`` (gravity, bottom and top walls).
+def wall_params(kind, gravity, t_wall=0.0, amp=0.0, omega=0.0, alpha_w=1.0):
+    """Mode-parameter vector ``wp`` of :func:`stream_walls` (layout ``WP_*``); the trailing
+    ``WP_NFLAGS`` slots are diagnostic counters that the stream function adds to."""
+    if kind not in (BOTTOM_THERMAL, BOTTOM_THERMAL_MASS_BLIND, BOTTOM_HARMONIC):
+        raise ValueError(f"kind = {kind!r}: allowed 0 (thermal), 1 (mass-blind), 2 (harmonic)")
+    wp = np.zeros(WP_FLAGS + WP_NFLAGS)
+    wp[WP_KIND] = kind
+    wp[WP_G] = gravity
+    wp[WP_TW] = t_wall
+    wp[WP_AMP] = amp
+    wp[WP_OMEGA] = omega
+    wp[WP_ALPHA] = alpha_w
+    return wp
 
-    ``pos``, ``vel`` (N, d), species ``i`` in ``offsets[i]:offsets[i+1]``; ``box`` (d,) lengths
-    (last = ``L_y``); ``kind`` a ``BOTTOM_*`` code, ``t_wall`` = T_w (thermal kinds), ``amp``,
-    ``omega``, ``alpha_w`` (harmonic).  Accumulates ``e_wall[i]`` (energy injected by the bottom
-    wall into species i, energy units), ``n_wall[i]`` (its collisions) and ``flags`` (int64[3],
-    see :func:`_stream_one`).
+
+@njit(**PARALLEL_OPTIONS)
+def stream_walls(x, v, sp, h, t, box, spp, wp, key, acc):
+    """Stream function of the walled box (interface: dsmc_check/spatial/engine.py).
+
+    Every particle flies from ``t`` to ``t + h`` under gravity ``wp[WP_G]`` with the bottom
+    wall ``wp[WP_KIND]`` and the elastic top wall at ``box[d-1]`` (module docstring); the
+    horizontal axes are periodic.  No bath (the walled box of the paper's Sec. IV has none).
+    Adds per species ``acc[i, 1]`` the energy injected by the bottom wall, ``acc[i, 2]`` its
+    collisions and ``acc[i, 3]`` the impulse it gives along +y; adds to the diagnostic counters
+    ``wp[WP_FLAGS:]`` (event caps, harmonic search caps, rounding clamps).
     """
-    ns = offsets.shape[0] - 1
+    n = x.shape[0]
+    ns = spp.shape[0]
+    kind = int(wp[WP_KIND])
+    g = wp[WP_G]
+    amp = wp[WP_AMP]
+    omega = wp[WP_OMEGA]
+    alpha_w = wp[WP_ALPHA]
+    sdw = np.empty(ns)
     for i in range(ns):
-        m = masses[i]
-        if kind == BOTTOM_THERMAL_MASS_BLIND:
-            sd = math.sqrt(t_wall)
-        else:
-            sd = math.sqrt(t_wall / m)
-        de_i = 0.0
-        nh = 0
-        for a in range(offsets[i], offsets[i + 1]):
-            de, h = _stream_one(pos, vel, a, t, dt, g, box, kind, sd, amp, omega, alpha_w,
-                                rs, ki, wi, fi, flags)
-            de_i += de
-            nh += h
-        e_wall[i] += m * de_i
-        n_wall[i] += nh
+        sdw[i] = math.sqrt(wp[WP_TW] if kind == BOTTOM_THERMAL_MASS_BLIND
+                           else wp[WP_TW] / spp[i, 0])
+    nblk = (n + BLOCK - 1) // BLOCK
+    part = np.zeros((nblk, ns, 3))
+    pflags = np.zeros((nblk, WP_NFLAGS), dtype=np.int64)
+    ki, wi, fi = _ZIG_KI, _ZIG_WI, _ZIG_FI
+    for blk in prange(nblk):
+        rs = np.empty(4, dtype=np.uint64)
+        rs[0], rs[1], rs[2], rs[3] = block_state(key, blk)
+        flags = np.zeros(WP_NFLAGS, dtype=np.int64)
+        for p in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
+            i = sp[p]
+            de, hits, imp = _stream_one(x, v, p, t, h, g, box, kind, sdw[i], amp, omega,
+                                        alpha_w, rs, ki, wi, fi, flags)
+            part[blk, i, 0] += spp[i, 0] * de
+            part[blk, i, 1] += hits
+            part[blk, i, 2] += spp[i, 0] * imp
+        for k in range(WP_NFLAGS):
+            pflags[blk, k] = flags[k]
+    for blk in range(nblk):
+        for i in range(ns):
+            acc[i, 1] += part[blk, i, 0]
+            acc[i, 2] += part[blk, i, 1]
+            acc[i, 3] += part[blk, i, 2]
+        for k in range(WP_NFLAGS):
+            wp[WP_FLAGS + k] += pflags[blk, k]
 
 
 @njit(**JIT_OPTIONS)
-def check_inside(pos, t, box, kind, amp, omega, tol):
-    """Number of particles outside the box at time ``t`` (beyond ``tol``)."""
-    d = pos.shape[1]
+def check_inside(x, t, box, wp, tol):
+    """Number of particles outside the box at time ``t`` (beyond ``tol``; above the moving
+    wall for the harmonic kind)."""
+    d = x.shape[1]
     ly = box[d - 1]
     ylo = 0.0
-    if kind == BOTTOM_HARMONIC:
-        ylo = amp * math.sin(omega * t)
+    if int(wp[WP_KIND]) == BOTTOM_HARMONIC:
+        ylo, _ = wall_position(t, wp[WP_AMP], wp[WP_OMEGA])
     bad = 0
-    for a in range(pos.shape[0]):
-        out = pos[a, d - 1] < ylo - tol or pos[a, d - 1] > ly + tol
+    for a in range(x.shape[0]):
+        out = x[a, d - 1] < ylo - tol or x[a, d - 1] >= ly + tol
         for c in range(d - 1):
-            out = out or pos[a, c] < 0.0 or pos[a, c] >= box[c]
+            out = out or x[a, c] < 0.0 or x[a, c] >= box[c]
         bad += out
     return bad
 
 
 @njit(**JIT_OPTIONS)
-def mechanical_energy(pos, vel, offsets, masses, g, out):
+def mechanical_energy(x, v, sp, spp, g, out):
     """``out[i] = sum_a (m_i |v_a|^2 / 2 + m_i g y_a)`` over species i (energy units)."""
-    d = pos.shape[1]
-    for i in range(offsets.shape[0] - 1):
-        e = 0.0
-        for a in range(offsets[i], offsets[i + 1]):
-            v2 = 0.0
-            for c in range(d):
-                v2 += vel[a, c] * vel[a, c]
-            e += 0.5 * v2 + g * pos[a, d - 1]
-        out[i] = masses[i] * e
+    d = x.shape[1]
+    out[:] = 0.0
+    for a in range(x.shape[0]):
+        i = sp[a]
+        v2 = 0.0
+        for c in range(d):
+            v2 += v[a, c] * v[a, c]
+        out[i] += spp[i, 0] * (0.5 * v2 + g * x[a, d - 1])
+
+
+def _tables():
+    from ..kernels import ziggurat_tables
+    return ziggurat_tables()
+
+
+_ZIG_KI, _ZIG_WI, _ZIG_FI = _tables()
