@@ -48,7 +48,7 @@ A stream function is an ``@njit`` function (it may use ``parallel=True`` / prang
                          wall along +y, or 0).
 
 The engine calls the stream function at exactly one place, :meth:`Engine._flight`; a new mode
-adds a branch to :func:`select_stream` (and its parameter builder) and nothing else.
+adds a branch to :func:`select_stream` and to :func:`mode_params` and nothing else.
 Implemented here: ``"periodic"`` (flight.stream_periodic: free flight + exact OU bath, all axes
 periodic).  ``"walls"`` comes from walls.py (x periodic, y walls, gravity parabolas).
 
@@ -65,7 +65,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["select_stream", "Engine"]
+__all__ = ["select_stream", "mode_params", "Engine"]
 
 
 def select_stream(mode: str):
@@ -76,4 +76,125 @@ def select_stream(mode: str):
     if mode == "periodic":
         from .flight import stream_periodic
         return stream_periodic
-    raise ValueError(f"mode = {mode!r}: unknown boundary mode; allowed: 'periodic'")
+    if mode == "walls":
+        from .walls import stream_walls
+        return stream_walls
+    raise ValueError(f"mode = {mode!r}: unknown boundary mode; allowed: 'periodic', 'walls'")
+
+
+def mode_params(scene, mode: str) -> np.ndarray:
+    """The ``wp`` array of the stream function of ``mode`` for ``scene`` (periodic: unused)."""
+    if mode == "periodic":
+        return np.zeros(1)
+    if mode == "walls":
+        from .walls import params_from_scene
+        return params_from_scene(scene)
+    raise ValueError(f"mode = {mode!r}: unknown boundary mode; allowed: 'periodic', 'walls'")
+
+
+class Engine:
+    """State and work buffers of one spatial DSMC run (plain arrays; the driver builds it).
+
+    x, v (N, d), sp (N,) int64: initial positions (inside the box), velocities, species.
+    box (d,): lengths; masses (S,); alpha (S, S) restitution; spp (S, 4) as in the stream
+    interface; mode: boundary mode for :func:`select_stream`; wp: its parameters.
+    cells (d,) int: cells per axis.  rule: "hard_sphere" (``kmat`` (S, S) =
+    sigma_ij^(d-1) B_1 w) or "fixed_rate" (``tau_c``, ``radius`` r_B, ``periodic`` (d,) flags).
+    dt: time step.  nchunk: fixed number of cell chunks (parallel pieces) of hard_sphere.
+    """
+
+    def __init__(self, x, v, sp, box, masses, alpha, spp, dt, cells, mode="periodic", wp=None,
+                 rule="hard_sphere", kmat=None, tau_c=None, radius=None, periodic=None,
+                 nchunk=64):
+        self.x = np.ascontiguousarray(x, dtype=np.float64)
+        self.v = np.ascontiguousarray(v, dtype=np.float64)
+        self.sp = np.ascontiguousarray(sp, dtype=np.int64)
+        n, d = self.x.shape
+        self.pid = np.arange(n, dtype=np.int64)
+        self.box = np.asarray(box, dtype=np.float64)
+        self.masses = np.asarray(masses, dtype=np.float64)
+        self.alpha = np.ascontiguousarray(alpha, dtype=np.float64)
+        self.spp = np.ascontiguousarray(spp, dtype=np.float64)
+        self.dt = float(dt)
+        self.nc = np.asarray(cells, dtype=np.int64)
+        self.ncell = int(np.prod(self.nc))
+        self.vcell = float(np.prod(self.box / self.nc))
+        self.mode = mode
+        self.wp = np.zeros(1) if wp is None else np.asarray(wp, dtype=np.float64)
+        self._stream = select_stream(mode)
+        self.rule = rule
+        ns = self.masses.size
+        self.nchunk = int(nchunk) if rule == "hard_sphere" else 1
+        if rule == "hard_sphere":
+            self.kmat = np.ascontiguousarray(kmat, dtype=np.float64)
+        elif rule == "fixed_rate":
+            self.prob = self.dt / float(tau_c)
+            self.radius = float(radius)
+            self.periodic = np.asarray(periodic if periodic is not None else np.ones(d),
+                                       dtype=np.int64)
+            self.reach = np.ceil(self.radius / (self.box / self.nc) - 1e-12).astype(np.int64)
+            self.buf_i = np.empty(n, dtype=np.int64)
+            self.buf_w = np.empty(n)
+        else:
+            raise ValueError(f"rule = {rule!r}: allowed 'hard_sphere', 'fixed_rate'")
+        self.t = 0.0
+        # accumulators (reset by the driver)
+        self.acc = np.zeros((ns, 4))
+        self.e_coll = np.zeros((self.nchunk, ns))
+        self.w4_coll = np.zeros((self.nchunk, ns))
+        self.n_coll = np.zeros((self.nchunk, ns, ns), dtype=np.int64)
+        self.n_cand = np.zeros(self.nchunk, dtype=np.int64)
+        self.n_init = np.zeros(ns, dtype=np.int64)
+        self.n_lonely = np.zeros(1, dtype=np.int64)
+        # sort buffers
+        self.cid = np.empty(n, dtype=np.int64)
+        self.order = np.empty(n, dtype=np.int64)
+        self.start = np.zeros(self.ncell + 1, dtype=np.int64)
+        self._x2 = np.empty_like(self.x)
+        self._v2 = np.empty_like(self.v)
+        self._sp2 = np.empty_like(self.sp)
+        self._pid2 = np.empty_like(self.pid)
+        self.sort()
+
+    def reset_accumulators(self):
+        for a in (self.acc, self.e_coll, self.w4_coll, self.n_coll, self.n_cand, self.n_init,
+                  self.n_lonely):
+            a[...] = 0
+
+    def sort(self):
+        """Reorder the particles by cell (cells.sort_particles) and swap the buffers."""
+        from .cells import sort_particles
+        sort_particles(self.x, self.v, self.sp, self.pid, self.box, self.nc, self.cid,
+                       self.start, self.order, self._x2, self._v2, self._sp2, self._pid2)
+        self.x, self._x2 = self._x2, self.x
+        self.v, self._v2 = self._v2, self.v
+        self.sp, self._sp2 = self._sp2, self.sp
+        self.pid, self._pid2 = self._pid2, self.pid
+
+    def _flight(self, h, key):
+        # THE call site of the stream function (one per mode, select_stream)
+        self._stream(self.x, self.v, self.sp, h, self.t, self.box, self.spp, self.wp,
+                     np.uint64(key), self.acc)
+        self.t += h
+
+    def _collide(self, key):
+        from . import collide as C
+        if self.rule == "hard_sphere":
+            C.collide_hard_sphere(self.v, self.sp, self.start, self.kmat, self.vcell, self.alpha,
+                                  self.masses, self.dt, np.uint64(key), self.nchunk, self.e_coll,
+                                  self.w4_coll, self.n_coll, self.n_cand)
+        else:
+            C.collide_fixed_rate(self.x, self.v, self.sp, self.start, self.nc, self.box,
+                                 self.periodic, self.reach, self.radius, self.prob, self.alpha,
+                                 self.masses, np.uint64(key), self.e_coll, self.w4_coll,
+                                 self.n_coll, self.n_init, self.n_lonely, self.buf_i, self.buf_w)
+
+    def advance(self, n_steps: int, keys) -> None:
+        """``n_steps`` Strang steps ``F(dt/2) C(dt) F(dt/2)`` with the inner half flights fused;
+        ``keys``: at least ``2 n_steps + 1`` uint64 keys.  Ends synchronised."""
+        dt = self.dt
+        self._flight(0.5 * dt, keys[0])
+        for s in range(n_steps):
+            self.sort()
+            self._collide(keys[2 * s + 1])
+            self._flight(dt if s < n_steps - 1 else 0.5 * dt, keys[2 * s + 2])
