@@ -16,7 +16,8 @@ from .checks import (check_keys, check_number, field_error, get_number, name_ok,
                      settings_table)
 from .initial import INITIAL_KEYS, parse_initial
 from .tables import Bath, Species
-from .space import RULE_KEYS, parse_collision_rule, parse_space, species_number
+from .space import (RULE_KEYS, check_walls_bath, parse_collision_rule, parse_space,
+                    species_number)
 
 __all__ = ["scene_fields", "GRID_KEYS", "DSMC_KEYS", "TOP_KEYS", "SYSTEM_KEYS", "SPECIES_KEYS",
            "COLLISION_KEYS", "BATH_KEYS"]
@@ -32,6 +33,8 @@ GRID_KEYS = {
 DSMC_KEYS = {
     "particles": ("int", 1, False), "time": ("float", 0.0, True), "seed": ("int", 0, False),
     "burn_in": ("float", 0.0, False), "sample_interval": ("float", 0.0, True),
+    # spatial DSMC (dsmc_check.spatial): time step dt and cell edge length
+    "time_step": ("float", 0.0, True), "cell_size": ("float", 0.0, True),
 }
 TOP_KEYS = ("name", "description", "system", "species", "collisions", "bath", "grid", "dsmc",
             "space", "initial")
@@ -67,6 +70,7 @@ def scene_fields(d: Mapping, name: str) -> dict:
     alpha = _restitution(coll["restitution"], S)
     rule = parse_collision_rule(coll)
     bath = _bath(d.get("bath"), S, dim)
+    check_walls_bath(space, bath.recipe)
     if tau_c is not None:
         current = mean_free_time(dim, m, s, n, bath.temperature)
         scale = current / tau_c
