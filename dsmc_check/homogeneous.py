@@ -24,7 +24,6 @@ for bit for a seed and independent of the thread count (the kernels are serial).
 """
 from __future__ import annotations
 
-import json
 import math
 import sys
 import time as _time
@@ -33,10 +32,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import kernels as K
-from . import statistics as st
 
-__all__ = ["run", "System", "build_system", "DEFAULT_PARTICLES", "DEFAULT_TIME_MFT",
-           "MAJORANT_SIGMAS"]
+
+__all__ = ["run", "System", "build_system", "simulate", "resource_estimate",
+           "DEFAULT_PARTICLES", "DEFAULT_TIME_MFT", "MAJORANT_SIGMAS"]
 
 #: default number of particles (all species together)
 DEFAULT_PARTICLES = 50_000
@@ -46,7 +45,9 @@ DEFAULT_TIME_MFT = 2000.0
 DEFAULT_SAMPLE_MFT = 2.0
 #: majorant g_max,p = MAJORANT_SIGMAS * sqrt(T_i/m_i + T_j/m_j) (or 1.1 x the largest |g| seen
 #: in the previous interval, if larger).  For Maxwellians the chance that one candidate exceeds
-#: it is exp(-49/2) = 2e-11 (2-D), 1.3e-10 (3-D); exceedances are counted and reported.
+#: it would be exp(-49/2) = 2e-11 (2-D); measured with a bath about 1.5e-9 (5 in 3.3e9: the
+#: tails are overpopulated).  No bath: the bound is exact (kernels.event_loop); with a bath an
+#: exceeding candidate is accepted and its bound raised, and the count is in the message.
 MAJORANT_SIGMAS = 7.0
 _GMAX_GROWTH = 1.2
 
@@ -73,18 +74,94 @@ class System:
     npairs: np.ndarray        # (P,) number of pairs of type p
     kpair: np.ndarray         # (P,) sigma_ij^(d-1) B_1 / V
     alpha_p: np.ndarray       # (P,) restitution of type p
+    sqvar: np.ndarray | None = None   # (S, d) sqrt(T_k / m_i): per-axis bath (general bath)
+    drift: np.ndarray | None = None   # (S, d) F_ik / (m_i beta_i): force drift (general bath)
+    axis_temperatures: np.ndarray | None = None  # (d,) T_k
+    forces: np.ndarray | None = None  # (S, d) F_ik
+    notes: tuple = ()         # remarks for the output message (e.g. represented fractions)
 
     @property
     def n_total(self) -> int:
         return int(self.offsets[-1])
 
+    @property
+    def general(self) -> bool:
+        """Per-axis bath temperatures or forces: the general bath update and peculiar moments."""
+        return self.sqvar is not None
+
+    @property
+    def white_noise(self) -> bool:
+        """White noise (no friction, some diffusion): nothing holds the centre of mass."""
+        return bool(np.all(self.beta <= 0) and np.any(self.diff > 0))
+
+    @property
+    def no_bath(self) -> bool:
+        return bool(np.all(self.beta <= 0) and np.all(self.diff <= 0))
+
+
+def particle_counts(densities, particles: int, names=None) -> tuple[np.ndarray, tuple]:
+    """``N_i = round(x_i N)``; refuses a species with fewer than 2 particles.
+
+    A trace species (``x_i N < 1.5``) is not raised silently: :class:`ValueError` says how many
+    particles it would need.  Where rounding moves a species' fraction by more than 1 % of
+    ``x_i`` the returned notes give the represented fraction.
+    """
+    n = np.asarray(densities, dtype=np.float64)
+    x = n / n.sum()
+    counts = np.rint(x * particles).astype(np.int64)
+    names = list(names) if names is not None else [f"species[{i}]" for i in range(x.size)]
+    for i, c in enumerate(counts):
+        if c < 2:
+            need = int(math.ceil(1.5 / x[i])) if x[i] > 0 else 0
+            raise ValueError(
+                f"{names[i]}: concentration {x[i]:.3g} gives {x[i] * particles:.3g} particles "
+                f"of {particles}; the DSMC needs at least 2 per species: use particles >= "
+                f"{need} or leave the species out")
+    if counts.max() >= 2 ** 32:
+        raise ValueError(f"particles = {particles}: at most 2^32 - 1 per species")
+    notes = []
+    frac = counts / counts.sum()
+    for i in range(x.size):
+        if abs(frac[i] - x[i]) > 0.01 * x[i]:
+            notes.append(f"{names[i]}: represented concentration {frac[i]:.4g} "
+                         f"({counts[i]} particles) for {x[i]:.4g}")
+    return counts, tuple(notes)
+
+
+def _general_bath(d, m, beta, diff, axis_temperatures, forces):
+    """``(sqvar, drift, T_k, F)`` of the general bath update, or four Nones (isotropic, no
+    force).  Needs friction (recipe 1 or 2) for every species."""
+    ns = m.size
+    tk = None if axis_temperatures is None else np.asarray(axis_temperatures, dtype=np.float64)
+    f = None if forces is None else np.asarray(forces, dtype=np.float64)
+    if f is not None and not np.any(f != 0.0):
+        f = None
+    if tk is None and f is None:
+        return None, None, None, None
+    if np.any(beta <= 0):
+        raise ValueError("per-axis bath temperatures and forces need a bath with friction "
+                         "(recipe 1 or 2): without friction the force accelerates for ever")
+    if tk is not None and (tk.shape != (d,) or np.any(~(tk > 0)) or np.any(~np.isfinite(tk))):
+        raise ValueError(f"axis_temperatures = {tk.tolist()}: need {d} positive finite values")
+    if f is not None and (f.shape != (ns, d) or np.any(~np.isfinite(f))):
+        raise ValueError(f"forces: need a finite ({ns}, {d}) array, got shape {f.shape}")
+    if tk is None:  # isotropic bath temperature T_b = D_i m_i / beta_i
+        tk = np.full(d, float(diff[0] * m[0] / beta[0]))
+    fz = np.zeros((ns, d)) if f is None else f
+    sqvar = np.sqrt(tk[None, :] / m[:, None])
+    drift = fz / (m[:, None] * beta[:, None])
+    return sqvar, drift, tk, fz
+
 
 def build_system(dimension, masses, diameters, densities, restitution, friction, diffusion,
-                 particles: int) -> System:
+                 particles: int, axis_temperatures=None, forces=None, names=None) -> System:
     """Particle system for plain arrays (scene-independent helper).
 
-    ``friction`` = beta_i, ``diffusion`` = D_i (PHYSICS.md 4).  ``N_i = round(x_i N)``, at least
-    2 per species; ``V = N_total / sum n_i``.
+    ``friction`` = beta_i, ``diffusion`` = D_i (PHYSICS.md 4).  ``N_i = round(x_i N)``, at
+    least 2 per species (else ValueError, :func:`particle_counts`); ``V = N_total / sum n_i``.
+    Optional (PHYSICS.md 12, friction baths only): ``axis_temperatures`` (d,) bath temperature
+    per axis ``T_k`` (stationary variance ``T_k / m_i`` per component), ``forces`` (S, d)
+    constant force ``F_i`` (drift ``F_i / (m_i beta_i)``).
     """
     d = int(dimension)
     m = np.asarray(masses, dtype=np.float64)
@@ -94,13 +171,11 @@ def build_system(dimension, masses, diameters, densities, restitution, friction,
     beta = np.asarray(friction, dtype=np.float64)
     diff = np.asarray(diffusion, dtype=np.float64)
     ns = m.size
-    x = n / n.sum()
-    counts = np.maximum(2, np.rint(x * particles)).astype(np.int64)
-    if counts.max() >= 2 ** 32:
-        raise ValueError(f"particles = {particles}: at most 2^32 - 1 per species")
+    counts, notes = particle_counts(n, particles, names)
     offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
     volume = float(counts.sum() / n.sum())
     var = np.where(beta > 0, diff / np.where(beta > 0, beta, 1.0), 0.0)
+    sqvar, drift, tk, fz = _general_bath(d, m, beta, diff, axis_temperatures, forces)
     b1 = _angular_b1(d)
     pi_, pj_, npairs, kp, al = [], [], [], [], []
     for i in range(ns):
@@ -114,13 +189,25 @@ def build_system(dimension, masses, diameters, densities, restitution, friction,
             al.append(a[i, j])
     return System(d, counts, offsets, m, beta, var, diff, volume,
                   np.array(pi_, dtype=np.int64), np.array(pj_, dtype=np.int64),
-                  np.array(npairs), np.array(kp), np.array(al))
+                  np.array(npairs), np.array(kp), np.array(al), sqvar, drift, tk, fz, notes)
+
+
+def scene_forces(scene):
+    """(S, d) constant forces of a scene's species (``Species.force``), or None if none has one."""
+    fs = [getattr(sp, "force", None) for sp in scene.species]
+    if all(f is None for f in fs):
+        return None
+    d = scene.dimension
+    return np.array([[0.0] * d if f is None else list(f) for f in fs], dtype=np.float64)
 
 
 def system_from_scene(scene, particles: int) -> System:
-    """:func:`build_system` for a :class:`kinetic.scene.Scene`."""
+    """:func:`build_system` for a :class:`kinetic.scene.Scene` (per-axis bath temperatures
+    ``scene.bath.axis_temperatures`` and forces ``Species.force`` where the scene has them)."""
     return build_system(scene.dimension, scene.masses, scene.diameters, scene.densities,
-                        scene.restitution, scene.friction, scene.diffusion, particles)
+                        scene.restitution, scene.friction, scene.diffusion, particles,
+                        axis_temperatures=getattr(scene.bath, "axis_temperatures", None),
+                        forces=scene_forces(scene), names=scene.names)
 
 
 def _initial_temperatures(scene) -> np.ndarray:
@@ -180,11 +267,63 @@ class _Progress:
             sys.stderr.flush()
 
 
-def simulate(system: System, t_end: float, sample_interval: float, seed: int,
+def _initial_state(system: System, t_init, rng0) -> np.ndarray:
+    """Maxwellians at ``t_init`` (per-axis ``T_k / T_b`` scaled and drifting at ``F/(m beta)``
+    with a general bath), each species' mean set exactly (zero, or the drift)."""
+    d = system.dimension
+    state = np.zeros((system.n_total, d + 1))
+    for i in range(system.counts.size):
+        o0, o1 = system.offsets[i], system.offsets[i + 1]
+        w = rng0.standard_normal((o1 - o0, d)) * math.sqrt(t_init[i] / system.masses[i])
+        w -= w.mean(axis=0)
+        if system.general:
+            w *= np.sqrt(system.axis_temperatures / system.axis_temperatures.mean())
+            w += system.drift[i]
+        state[o0:o1, :d] = w
+    return state
+
+
+def remove_centre_of_mass(state, system: System, e_bath) -> np.ndarray:
+    """Subtract the centre-of-mass velocity ``U = sum m v / sum m`` from every particle (white
+    noise); the kinetic energy this removes, ``-m_i (U . P_i) + N_i m_i U^2 / 2`` per species,
+    is booked in ``e_bath``.  Returns U.
+
+    Why this is the homogeneous kinetic equation's dynamics: white noise kicks each particle
+    independently, so the total momentum random-walks (variance ``2 D t`` per unit mass and
+    particle, nothing damps it) while the kinetic equation has zero mean velocity.  Collisions
+    depend only on relative velocities and the noise is additive, so a common shift of all
+    velocities commutes with the dynamics (Galilean invariance): removing U at the sampling
+    times leaves every relative velocity, hence every collision, unchanged, and puts the
+    snapshot in the centre-of-mass frame, where the total momentum is zero as in the kinetic
+    equation.  (Without it T_i is biased by ``m_i 2 D t / N``, growing with the run time.)
+    """
+    d = system.dimension
+    m = system.masses
+    p_sp = np.array([state[system.offsets[i]:system.offsets[i + 1], :d].sum(axis=0)
+                     for i in range(m.size)]) * m[:, None]
+    mtot = float(np.sum(m * system.counts))
+    u = p_sp.sum(axis=0) / mtot
+    state[:, :d] -= u
+    e_bath += -(p_sp @ u) + 0.5 * m * system.counts * float(u @ u)
+    return u
+
+
+def _species_means(state, system: System) -> np.ndarray:
+    d = system.dimension
+    return np.array([state[system.offsets[i]:system.offsets[i + 1], :d].mean(axis=0)
+                     for i in range(system.counts.size)])
+
+
+def simulate(system: System, t_end: float, sample_interval: float, seed,
              t_init: np.ndarray, progress: bool = False, hist_block: int | None = None):
     """Run the particle system; returns a dict of raw per-sample records (see :func:`run`).
 
+    ``seed``: an integer or a ``numpy.random.SeedSequence`` (replicas pass their own child).
     ``t_init`` (S,) initial temperatures (Maxwellians, zero total momentum per species).
+    Moments are bath-frame moments, except with white noise (centre of mass removed at each
+    sampling time, :func:`remove_centre_of_mass`, and moments about each species' mean
+    velocity) and with a general bath (moments about each species' mean velocity; the mean
+    velocities and per-axis variances are recorded in ``drift_t``, ``axis_t``).
     Stops cleanly on KeyboardInterrupt (``interrupted`` = True, records up to the last
     completed sampling interval).
     """
@@ -192,39 +331,40 @@ def simulate(system: System, t_end: float, sample_interval: float, seed: int,
 
     d = system.dimension
     ns = system.counts.size
-    ntot = system.n_total
     n_samples = max(1, int(round(t_end / sample_interval)))
     if hist_block is None:
         hist_block = max(1, n_samples // 512)
     n_hblocks = (n_samples + hist_block - 1) // hist_block
-    root = np.random.SeedSequence(seed)
+    root = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
     children = root.spawn(n_samples + 1)
 
-    # initial state: Maxwellians at t_init, zero momentum per species
-    rng0 = np.random.Generator(np.random.SFC64(children[0]))
-    state = np.zeros((ntot, d + 1))
-    for i in range(ns):
-        o0, o1 = system.offsets[i], system.offsets[i + 1]
-        w = rng0.standard_normal((o1 - o0, d)) * math.sqrt(t_init[i] / system.masses[i])
-        w -= w.mean(axis=0)
-        state[o0:o1, :d] = w
+    state = _initial_state(system, t_init, np.random.Generator(np.random.SFC64(children[0])))
     ki, wi, fi = K.ziggurat_tables()
+    general = system.general
+    sqvar = system.sqvar if general else np.zeros((ns, d))
+    drift = system.drift if general else np.zeros((ns, d))
+    peculiar = general or system.white_noise
+    shift = np.zeros((ns, d))
 
     nbin_c = SPEED_EDGES.size - 1
     nbin_w = COMPONENT_EDGES.size - 1
     cmax = float(SPEED_EDGES[-1])
     wmax = float(COMPONENT_EDGES[-1])
     moments = np.zeros((n_samples, ns, 3))
+    drift_t = np.zeros((n_samples, ns, d)) if peculiar else None
+    axis_t = np.zeros((n_samples, ns, d)) if general else None
     e_coll = np.zeros((n_samples, ns))
     w4_coll = np.zeros((n_samples, ns))
     e_bath = np.zeros((n_samples, ns))
     n_coll = np.zeros((n_samples, system.npairs.size), dtype=np.int64)
     n_cand = np.zeros(system.npairs.size, dtype=np.int64)
     n_exceed = np.zeros(system.npairs.size, dtype=np.int64)
+    n_raise = np.zeros(system.npairs.size, dtype=np.int64)
     speed_counts = np.zeros((n_hblocks, ns, nbin_c), dtype=np.int64)
     comp_counts = np.zeros((n_hblocks, ns, nbin_w), dtype=np.int64)
     gmax_seen = np.zeros(system.npairs.size)
     gmax = _gmax(system, np.asarray(t_init, dtype=np.float64), None)
+    gmax_max = gmax.copy()
     temps = np.asarray(t_init, dtype=np.float64).copy()
 
     bar = _Progress(t_end, progress)
@@ -238,14 +378,29 @@ def simulate(system: System, t_end: float, sample_interval: float, seed: int,
             t_target = (k + 1) * sample_interval
             eb = e_bath[k]
             K.event_loop(t, t_target, state, system.offsets, system.masses, system.beta,
-                         system.var, system.diff, system.pair_i, system.pair_j, system.npairs,
-                         system.kpair, system.alpha_p, gmax, gmax_seen, rs, ki, wi, fi,
-                         e_coll[k], w4_coll[k], eb, n_coll[k], n_cand, n_exceed, _GMAX_GROWTH)
+                         system.var, system.diff, sqvar, drift, general, system.pair_i,
+                         system.pair_j, system.npairs, system.kpair, system.alpha_p, gmax,
+                         gmax_seen, rs, ki, wi, fi, e_coll[k], w4_coll[k], eb, n_coll[k],
+                         n_cand, n_exceed, n_raise, _GMAX_GROWTH)
+            np.maximum(gmax_max, gmax, out=gmax_max)
             t = t_target
-            K.synchronize(t, state, system.offsets, system.masses, system.beta, system.var,
-                          system.diff, rs, ki, wi, fi, eb)
+            if general:
+                K.synchronize_general(t, state, system.offsets, system.masses, system.beta,
+                                      sqvar, drift, rs, ki, wi, fi, eb)
+            else:
+                K.synchronize(t, state, system.offsets, system.masses, system.beta, system.var,
+                              system.diff, rs, ki, wi, fi, eb)
+            if system.white_noise:
+                remove_centre_of_mass(state, system, eb)
+            if peculiar:
+                shift = _species_means(state, system)
+                drift_t[k] = shift
+            if general:
+                for i in range(ns):
+                    w = state[system.offsets[i]:system.offsets[i + 1], :d] - shift[i]
+                    axis_t[k, i] = np.mean(w * w, axis=0)
             hb = k // hist_block
-            K.sample_moments(state, system.offsets, cmax, nbin_c, wmax, nbin_w,
+            K.sample_moments(state, system.offsets, shift, cmax, nbin_c, wmax, nbin_w,
                              moments[k], speed_counts[hb], comp_counts[hb])
             done = k + 1
             temps = system.masses * moments[k, :, 0] / d
@@ -260,41 +415,11 @@ def simulate(system: System, t_end: float, sample_interval: float, seed: int,
     return dict(n_done=done, n_planned=n_samples, interrupted=interrupted, wall=wall,
                 moments=moments[:done], e_coll=e_coll[:done], w4_coll=w4_coll[:done],
                 e_bath=e_bath[:done], n_coll=n_coll[:done], n_cand=n_cand, n_exceed=n_exceed,
+                n_raise=n_raise, gmax_max=gmax_max,
+                drift_t=None if drift_t is None else drift_t[:done],
+                axis_t=None if axis_t is None else axis_t[:done],
                 speed_counts=speed_counts, comp_counts=comp_counts, hist_block=hist_block,
                 sample_interval=sample_interval, velocities=state[:, :d].copy())
-
-
-def _estimates(system: System, mom, ecoll, w4, ebath, dt):
-    """Observables from (batch-)averaged records.
-
-    ``mom`` (..., S, 3) mean ``<|v|^2>, <|v|^4>, <|v|^6>``; ``ecoll``, ``w4``, ``ebath`` (..., S)
-    mean per-interval sums (interval length ``dt``).  Returns a dict of arrays (..., S) or (...):
-    T_i = m_i <v^2>/d; T_1/T_2; a2, a3 (PHYSICS.md 5); cooling rate zeta_i from
-    ``zeta_i T_i = -2 dE_coll,i / (d N_i dt)``; bath power per particle ``dE_bath,i/(N_i dt)``;
-    energy_residual (``zeta_i T_i + 2 beta_i T_i - 2 m_i D_i``) / ``(2 m_i D_i)`` and
-    fourth_moment_residual of PHYSICS.md 9 relative to ``4 (d+2) D_i <v^2>``.
-    """
-    d = system.dimension
-    m = system.masses
-    nn = system.counts.astype(np.float64)
-    m2, m4, m6 = mom[..., 0], mom[..., 1], mom[..., 2]
-    temp = m * m2 / d
-    r4 = d * m4 / ((d + 2) * m2 ** 2)
-    r6 = d * d * m6 / ((d + 2) * (d + 4) * m2 ** 3)
-    zt = -2.0 * ecoll / (d * nn * dt)
-    inj = 2.0 * m * system.diff
-    with np.errstate(divide="ignore", invalid="ignore"):
-        eres = np.where(inj > 0, (zt + 2.0 * system.beta * temp - inj) / inj, np.nan)
-        j4 = w4 / (nn * dt)
-        rhs4 = 4.0 * system.beta * m4 - 4.0 * (d + 2) * system.diff * m2
-        scale4 = 4.0 * (d + 2) * system.diff * m2
-        fres = np.where(scale4 > 0, (j4 - rhs4) / scale4, np.nan)
-        ratio = temp[..., 0] / temp[..., 1] if temp.shape[-1] > 1 else np.full(temp.shape[:-1],
-                                                                                 np.nan)
-    return {"temperature": temp, "temperature_ratio": ratio, "a2": r4 - 1.0,
-            "a3": -r6 + 3.0 * r4 - 2.0, "cooling_rate": zt / temp,
-            "bath_power": ebath / (nn * dt), "energy_residual": eres,
-            "fourth_moment_residual": fres}
 
 
 def _resolve(scene, particles, time, seed):
@@ -312,162 +437,85 @@ def _resolve(scene, particles, time, seed):
         raise ValueError(f"time = {time}: must be a positive finite number")
     if seed < 0:
         raise ValueError(f"seed = {seed}: must be a non-negative integer")
+    if not (dt > 0 and math.isfinite(dt)):
+        raise ValueError(f"dsmc.sample_interval = {dt}: must be a positive finite number")
+    if not (burn >= 0 and math.isfinite(burn)):
+        raise ValueError(f"dsmc.burn_in = {burn}: must be a non-negative finite number")
     dt = min(dt, time)
+    if burn >= time - 2 * dt:
+        raise ValueError(f"dsmc.burn_in = {burn:g}: leaves fewer than 2 samples of the run "
+                         f"(time = {time:g}, sample_interval = {dt:g}); need burn_in < "
+                         f"{time - 2 * dt:g} or a longer time")
     return particles, time, seed, dt, burn, tau_c
 
 
-def run(scene, particles=None, time=None, seed=None, progress=None):
+#: measured cost (2-core development machine, with margin): seconds per collision candidate
+#: and per particle per sampling interval (bath sweep, moments, histograms)
+_SECONDS_PER_CANDIDATE = 4e-7
+_SECONDS_PER_PARTICLE_SAMPLE = 4e-8
+
+
+def resource_estimate(scene, particles: int, time: float, sample_interval: float,
+                      replicas: int = 1) -> tuple[float, float]:
+    """``(bytes, seconds)`` a run will need, from the sizes alone (before any allocation).
+
+    Memory: the state (``N (d+1)`` float64) and a scratch copy, per-sample records
+    (``~(7 S + P)`` float64 and one ``SeedSequence`` child of about 700 bytes per sample), the
+    histograms and the dataset's copies; times the replicas (processes).  Time: candidates
+    ``~ 1.6 N t / tau_c`` (the majorant rate at the start; fewer once cooled) at
+    :data:`_SECONDS_PER_CANDIDATE` plus a sweep over the particles per sample, per core.
+    """
+    d = scene.dimension
+    ns = scene.n_species
+    npt = ns * (ns + 1) // 2
+    n_samples = max(1.0, time / sample_interval)
+    per_sample = 8.0 * (7 * ns + npt + 2 * ns * d) + 700.0
+    hist = 512 * ns * 400 * 8.0
+    nbytes = replicas * (2 * particles * (d + 1) * 8.0 + n_samples * per_sample * 2 + hist)
+    tau_c = scene.mean_free_time()
+    cand = 1.6 * particles * time / tau_c
+    seconds = cand * _SECONDS_PER_CANDIDATE + n_samples * particles * _SECONDS_PER_PARTICLE_SAMPLE
+    return nbytes, seconds
+
+
+def run(scene, particles=None, time=None, seed=None, progress=None, replicas: int = 1,
+        allow_large: bool = False):
     """Homogeneous DSMC of ``scene``; returns an xarray Dataset in the shared schema.
 
     particles: total number N (default ``[dsmc] particles`` or :data:`DEFAULT_PARTICLES`);
     time: simulated time in reduced units (default ``[dsmc] time`` or
     :data:`DEFAULT_TIME_MFT` mean free times); seed: integer (default ``[dsmc] seed`` or 0);
-    progress: None -> a bar on stderr only when stderr is a TTY.
+    progress: None -> a bar on stderr only when stderr is a TTY; replicas: independent copies
+    of the N-particle system run in parallel processes, one per core
+    (:mod:`dsmc_check.replicas`), combined into one estimate; allow_large: skip the up-front
+    memory and time limits (:mod:`kinetic.limits`).
 
-    Statistics: the first part of the run is discarded (``[dsmc] burn_in``, then MSER-5 on the
-    temperature series); standard errors by batch means with batches of about 10 integrated
-    autocorrelation times of the slowest of the T_i and T_1/T_2 series.
+    Statistics (:mod:`dsmc_check.analysis`): the first part of the run is discarded
+    (``[dsmc] burn_in``, then MSER-5 on the monitored series); standard errors by batch means
+    with batches of about 10 integrated autocorrelation times of the slowest series.
+    Refused before any work (ValueError): a species with fewer than 2 particles, a burn-in
+    that leaves fewer than 2 samples, a run beyond the memory or time limits.
     """
     from kinetic import dataset as kd
+    from kinetic import limits
+
+    from . import analysis, replicas as rp
 
     if isinstance(scene, str) or scene is None or hasattr(scene, "__fspath__"):
         from kinetic.scene import load_scene
         scene = load_scene(scene)
     particles, t_total, seed, dt, burn, tau_c = _resolve(scene, particles, time, seed)
+    replicas = rp.check_replicas(replicas)
+    nbytes, seconds = resource_estimate(scene, particles, t_total, dt, replicas)
+    limits.check(nbytes, seconds, f"a DSMC of {particles:g} particles for time {t_total:g} "
+                 f"({t_total / dt:.3g} samples)", allow=allow_large)
     if progress is None:
         progress = sys.stderr.isatty()
     system = system_from_scene(scene, particles)
     wall0 = _time.perf_counter()
-    rec = simulate(system, t_total, dt, seed, _initial_temperatures(scene), progress=progress)
+    t_init = _initial_temperatures(scene)
+    recs = rp.run_replicas(system, t_total, dt, seed, t_init, replicas, progress)
     wall = _time.perf_counter() - wall0
-    return _dataset(scene, system, rec, dict(particles=particles, time=t_total, seed=seed,
-                                             sample_interval=dt, burn_in=burn, tau_c=tau_c),
-                    wall, kd)
-
-
-def _dataset(scene, system, rec, cfg, wall, kd):
-    d = system.dimension
-    ns = system.counts.size
-    dt = cfg["sample_interval"]
-    m_done = rec["n_done"]
-    mom = rec["moments"]
-    temp_t = system.masses * mom[:, :, 0] / d if m_done else np.zeros((0, ns))
-    tgrid = dt * np.arange(1, m_done + 1)
-    msgs = []
-    status = kd.STATUS_OK
-
-    # --- equilibration: fixed burn-in, then MSER-5 on every T_i and T_1/T_2 ---
-    k_burn = min(m_done, int(math.ceil(cfg["burn_in"] / dt - 1e-9)))
-    series = [temp_t[k_burn:, i] for i in range(ns)]
-    if ns > 1:
-        series.append(temp_t[k_burn:, 0] / temp_t[k_burn:, 1])
-    k_mser, equilibrated = 0, m_done - k_burn >= 2
-    for s_ in series:
-        kk, ok = st.mser_truncation(s_)
-        k_mser = max(k_mser, kk)
-        equilibrated = equilibrated and ok
-    k0 = k_burn + k_mser
-    used = m_done - k0
-    if not equilibrated:
-        status = kd.STATUS_NOT_CONVERGED
-        msgs.append("equilibration not detected (MSER-5 truncation at the end of its search "
-                    "range): run longer")
-    if scene.bath.recipe == "none" and np.any(system.alpha_p < 1):
-        msgs.append("no bath: freely cooling state, temperatures decay in time; ratios and "
-                    "Sonine coefficients refer to the homogeneous cooling state")
-
-    # --- batch means ---
-    taus = [st.integrated_autocorrelation_time(s_[k_mser:]) for s_ in series] if used >= 4 else []
-    tau = float(np.nanmax(taus)) if taus and np.any(np.isfinite(taus)) else math.nan
-    b, nb, adequate = st.choose_batches(used, tau)
-    if used >= 2 and not adequate:
-        status = kd.STATUS_NOT_CONVERGED
-        msgs.append(f"only {used} samples after equilibration for tau_int = {tau:.3g}: batches "
-                    f"shorter than 4 tau_int, error bars may be too small; run longer")
-    if used >= 1:
-        sl = slice(k0, m_done)
-        est = _estimates(system, mom[sl].mean(axis=0), rec["e_coll"][sl].mean(axis=0),
-                         rec["w4_coll"][sl].mean(axis=0), rec["e_bath"][sl].mean(axis=0), dt)
-    else:
-        est = _estimates(system, np.full((ns, 3), np.nan), np.full(ns, np.nan),
-                         np.full(ns, np.nan), np.full(ns, np.nan), dt)
-    if used >= 2 and nb >= 2:
-        bm = st.batch_values(mom[k0:], b, nb)
-        bv = _estimates(system, bm, st.batch_values(rec["e_coll"][k0:], b, nb),
-                        st.batch_values(rec["w4_coll"][k0:], b, nb),
-                        st.batch_values(rec["e_bath"][k0:], b, nb), dt)
-        err = {k: np.std(v, axis=0, ddof=1) / math.sqrt(nb) for k, v in bv.items()}
-    else:
-        err = {k: np.full(np.shape(v), np.nan) for k, v in est.items()}
-    if rec["interrupted"]:
-        status = kd.STATUS_NOT_CONVERGED
-        msgs.insert(0, f"interrupted at t = {m_done * dt:.6g} of {cfg['time']:.6g}; "
-                       f"statistics from the samples taken")
-    if used < 2:
-        status = kd.STATUS_FAILED if m_done == 0 else kd.STATUS_NOT_CONVERGED
-        msgs.append("fewer than 2 samples after equilibration: no statistics")
-
-    ds = kd.new_dataset(scene, "dsmc")
-    kd.add_reduced_speed_coords(ds)
-    ds.coords["t"] = ("t", tgrid)
-    ds["t"].attrs = dict(kd.VARIABLES["t"])
-    sp = ("species",)
-    for name in ("temperature", "a2", "a3", "cooling_rate", "energy_residual",
-                 "fourth_moment_residual"):
-        kd.set_var(ds, name, sp, est[name])
-        kd.set_var(ds, name + "_stderr", sp, err[name])
-    kd.set_var(ds, "bath_power", sp, est["bath_power"],
-               long_name="energy injected by the bath per particle and unit time", units="1",
-               reference="T_b per reduced time unit")
-    kd.set_var(ds, "bath_power_stderr", sp, err["bath_power"],
-               long_name="standard error of the energy injected by the bath per particle",
-               units="1")
-    kd.set_var(ds, "temperature_ratio", (), est["temperature_ratio"])
-    kd.set_var(ds, "temperature_ratio_stderr", (), err["temperature_ratio"])
-    kd.set_var(ds, "temperature_t", ("t", "species"), temp_t)
-
-    # histograms over the used samples (histogram blocks wholly after the truncation point)
-    hblk = rec["hist_block"]
-    hb0 = int(math.ceil(k0 / hblk))
-    hb1 = int(math.ceil(m_done / hblk))
-    sc = rec["speed_counts"][hb0:hb1].sum(axis=0)
-    cc = rec["comp_counts"][hb0:hb1].sum(axis=0)
-    n_hist_samples = max(0, m_done - hb0 * hblk)
-    tot = system.counts.astype(np.float64)[:, None] * n_hist_samples
-    dc = np.diff(kd.SPEED_EDGES)[None, :]
-    dw = np.diff(kd.COMPONENT_EDGES)[None, :]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        kd.set_var(ds, "speed_counts", ("species", "c_bin"), sc)
-        kd.set_var(ds, "speed_pdf", ("species", "c_bin"), sc / (tot * dc),
-                   normalisation="counts / (N_i samples bin_width); all speeds counted in N_i")
-        kd.set_var(ds, "component_counts", ("species", "w_bin"), cc)
-        kd.set_var(ds, "component_pdf", ("species", "w_bin"), cc / (tot * d * dw),
-                   normalisation="counts / (d N_i samples bin_width), pooled over components")
-    ncoll_used = rec["n_coll"][k0:].sum() if used > 0 else 0
-    ncoll_all = int(rec["n_coll"].sum())
-    kd.set_var(ds, "collisions", (), ncoll_all, long_name="accepted (inelastic) collisions")
-    kd.set_var(ds, "wall_time", (), wall)
-    kd.set_status(ds, status, "; ".join(msgs))
-    ds.attrs.update({
-        "seed": int(cfg["seed"]), "particles": int(system.n_total),
-        "particles_per_species": json.dumps([int(c) for c in system.counts]),
-        "time": float(cfg["time"]), "time_simulated": float(m_done * dt),
-        "sample_interval": float(dt), "mean_free_time": float(cfg["tau_c"]),
-        "volume": float(system.volume), "burn_in": float(cfg["burn_in"]),
-        "equilibration_time": float(k0 * dt), "equilibrated": int(bool(equilibrated)),
-        "samples": int(m_done), "samples_used": int(used),
-        "autocorrelation_time": float(tau * dt) if np.isfinite(tau) else -1.0,
-        "autocorrelation_time_samples": float(tau) if np.isfinite(tau) else -1.0,
-        "batch_length": int(b), "batches": int(nb),
-        "collisions": ncoll_all, "collisions_used": int(ncoll_used),
-        "candidates": int(rec["n_cand"].sum()),
-        "majorant_exceedances": int(rec["n_exceed"].sum()),
-        "collisions_per_second": float(ncoll_all / rec["wall"]) if rec["wall"] > 0 else 0.0,
-        "interrupted": int(rec["interrupted"]),
-        "rng": "xoshiro256** state per sampling interval seeded from SeedSequence(seed).spawn; "
-                "ziggurat normals; initial state numpy SFC64",
-        "algorithm": "continuous-time DSMC (Poisson thinning at a majorant rate per species pair,"
-                     " exact Ornstein-Uhlenbeck bath propagator applied lazily per particle)",
-        "stderr_method": "batch means, batch length about 10 integrated autocorrelation times",
-    })
-    return ds
+    return analysis.dataset(scene, system, recs, dict(particles=particles, time=t_total,
+                                                      seed=seed, sample_interval=dt,
+                                                      burn_in=burn, tau_c=tau_c), wall, kd)

@@ -206,6 +206,40 @@ def ou_factors(beta, var, diff, dt):
 
 
 @njit(**JIT_INLINE)
+def ou_decay(beta, dt):
+    """``(e, sqrt(1 - e^2), 1 - e)`` with ``e = e^(-beta dt)`` (expm1, accurate for small beta dt):
+    the factors of the anisotropic / forced bath update (:func:`ou_advance_general`)."""
+    one_e = -math.expm1(-beta * dt)
+    return 1.0 - one_e, math.sqrt(max(0.0, -math.expm1(-2.0 * beta * dt))), one_e
+
+
+@njit(**JIT_INLINE)
+def ou_advance_general(state, a, t, beta, sqvar, drift, mass, rs, ki, wi, fi):
+    """Exact bath update of particle ``a`` with a per-axis bath temperature and a constant force.
+
+    Langevin equation per Cartesian component k (PHYSICS.md 12, recipe 1 or 2 with
+    ``beta = beta_i``): ``dv_k = (F_k / m - beta v_k) dt + sqrt(2 beta T_k / m) dW``, solved
+    exactly over ``dt``: ``v_k <- e v_k + u_k (1 - e) + sqrt(T_k/m) sqrt(1 - e^2) xi``,
+    ``e = e^(-beta dt)``, ``u_k = F_k / (m beta)`` the drift velocity (``drift[k]``),
+    ``sqvar[k] = sqrt(T_k / m)``.  Returns the kinetic-energy change (work of the bath and of
+    the force together).
+    """
+    d = state.shape[1] - 1
+    dt = t - state[a, d]
+    state[a, d] = t
+    if dt <= 0.0 or beta <= 0.0:
+        return 0.0
+    e, f, one_e = ou_decay(beta, dt)
+    de = 0.0
+    for c in range(d):
+        v0 = state[a, c]
+        v1 = v0 * e + drift[c] * one_e + f * sqvar[c] * rng_normal(rs, ki, wi, fi)
+        state[a, c] = v1
+        de += v1 * v1 - v0 * v0
+    return 0.5 * mass * de
+
+
+@njit(**JIT_INLINE)
 def ou_advance(state, a, t, beta, var, diff, mass, rs, ki, wi, fi):
     """Advance particle ``a`` from its last-update time ``state[a, d]`` to ``t`` exactly.
 
@@ -299,9 +333,41 @@ def _pair_rates(npairs, kpair, gmax, cum):
 
 
 @njit(**JIT_OPTIONS)
-def event_loop(t, t_end, state, offsets, masses, beta, var, diff,
+def _speed_bound(state, offsets, vmax2):
+    """``vmax2[i] = max |v|^2`` over the particles of species i (the exact bound of free flight)."""
+    d = state.shape[1] - 1
+    for i in range(offsets.shape[0] - 1):
+        m = 0.0
+        for a in range(offsets[i], offsets[i + 1]):
+            v2 = 0.0
+            for c in range(d):
+                v2 += state[a, c] * state[a, c]
+            if v2 > m:
+                m = v2
+        vmax2[i] = m
+
+
+@njit(**JIT_OPTIONS)
+def _raise_to_speed_bound(species, pair_i, pair_j, vmax2, gmax, n_raise, growth):
+    """Raise ``g_max,p >= growth (v_max,i + v_max,j)`` for every pair type p that contains
+    ``species`` (all types if ``species < 0``) wherever ``v_max,i + v_max,j > g_max,p``;
+    returns True if a bound changed."""
+    changed = False
+    for p in range(pair_i.shape[0]):
+        if species >= 0 and pair_i[p] != species and pair_j[p] != species:
+            continue
+        need = math.sqrt(vmax2[pair_i[p]]) + math.sqrt(vmax2[pair_j[p]])
+        if need > gmax[p]:
+            gmax[p] = growth * need
+            n_raise[p] += 1
+            changed = True
+    return changed
+
+
+@njit(**JIT_OPTIONS)
+def event_loop(t, t_end, state, offsets, masses, beta, var, diff, sqvar, drift, general,
                pair_i, pair_j, npairs, kpair, alpha_p, gmax, gmax_seen, rs, ki, wi, fi,
-               e_coll, w4_coll, e_bath, n_coll, n_cand, n_exceed, gmax_growth):
+               e_coll, w4_coll, e_bath, n_coll, n_cand, n_exceed, n_raise, gmax_growth):
     """Continuous-time collision events from ``t`` until ``t_end``; returns ``t_end``.
 
     Uniformisation (Poisson thinning) of the Kac master equation for pair types ``p = (i, j)``:
@@ -310,8 +376,12 @@ def event_loop(t, t_end, state, offsets, masses, beta, var, diff,
     (1/(length * time) per unit relative speed); the type is drawn with probability
     ``R_p / R``, the pair uniformly within the type, and the candidate is accepted if
     ``U g_max,p < |g(t)|`` (U uniform), ``g(t)`` the relative velocity at the candidate time.
+    This is exact as long as ``|g| <= g_max,p`` holds for every pair at every time; ``g_max``
+    may depend on the past (a predictable bound), so raising it at an event time and drawing
+    the next candidate gap with the new rate (memorylessness) keeps it exact.
 
-    Both particles are advanced exactly to t (:func:`ou_advance`, inlined) for every candidate;
+    Both particles are advanced exactly to t (:func:`ou_advance`, inlined; with per-axis bath
+    temperatures or forces, ``general``, as :func:`ou_advance_general`) for every candidate;
     when no species has a bath (free flight between collisions) nothing is advanced and no
     noise is drawn.
     (Measured and not kept: an early rejection that skips the bath noise when
@@ -324,30 +394,43 @@ def event_loop(t, t_end, state, offsets, masses, beta, var, diff,
     sequence as :func:`rng_next`); the pair type is found branch-free; both members come from
     one 64-bit word, 32 bits each, exactly uniform by Lemire's multiply-and-reject method.
 
-    Majorant exceedance: a candidate with ``|g| > g_max,p`` (counted in ``n_exceed``)
-    is accepted with probability 1 and ``g_max,p`` is raised to ``gmax_growth |g|`` from then on
-    (the bound may depend on the past, so raising it is itself unbiased; only the exceeding
-    candidate itself is under-weighted).  The candidate gap pending at ``t_end`` is discarded
-    (memorylessness).
+    Majorant, no bath (free flight): velocities change only in collisions, so the largest
+    speed per species ``v_max,i`` is known exactly; ``g_max,p >= v_max,i + v_max,j`` is enforced
+    at the start and after every collision that sets a new ``v_max`` (raised to
+    ``gmax_growth (v_max,i + v_max,j)``, counted in ``n_raise``): ``|g| <= g_max`` always holds
+    and the selection is exact; ``n_exceed`` stays 0.
+    Majorant with a bath: the Gaussian bath noise is unbounded, so no finite bound holds with
+    certainty.  A candidate with ``|g| > g_max,p`` (counted in ``n_exceed``) is accepted with
+    probability ``min(1, |g|/g_max,p) = 1`` and ``g_max,p`` is raised to ``gmax_growth |g|``
+    before the next candidate gap is drawn (the stream restarts at this time with the new
+    rate).  The run is then an exact simulation of the Kac process with the collision kernel
+    ``min(|g|, g_max,p(t))``; it differs from ``|g|`` only for pairs beyond the bound
+    (7 thermal widths, measured about 1.5e-9 of the candidates), and is raised wherever such a
+    pair is met.  The candidate gap pending at ``t_end`` is discarded (memorylessness).
 
     Accumulators (updated in place): ``e_coll[i]``, ``e_bath[i]`` energy change of species i by
     collisions / by the bath, ``w4_coll[i]`` change of ``sum |v|^4`` by collisions (v^4 balance,
-    PHYSICS.md 9); ``n_coll[p]``, ``n_cand[p]`` accepted / candidate events; ``n_exceed[p]``;
-    ``gmax_seen[p]`` largest ``|g|`` met.
+    PHYSICS.md 9); ``n_coll[p]``, ``n_cand[p]`` accepted / candidate events; ``n_exceed[p]``,
+    ``n_raise[p]``; ``gmax_seen[p]`` largest ``|g|`` met.
     """
     d = state.shape[1] - 1
     npt = npairs.shape[0]
+    nsp = beta.shape[0]
     cum = np.empty(npt)
-    rtot = _pair_rates(npairs, kpair, gmax, cum)
     g = np.empty(d)
     q = np.empty(d)
-    if rtot <= 0.0:
-        return t_end
     # no bath for any species: free flight between collisions, no noise to draw
     nobath = True
-    for k in range(beta.shape[0]):
+    for k in range(nsp):
         if beta[k] > 0.0 or diff[k] > 0.0:
             nobath = False
+    vmax2 = np.zeros(nsp)
+    if nobath:
+        _speed_bound(state, offsets, vmax2)
+        _raise_to_speed_bound(-1, pair_i, pair_j, vmax2, gmax, n_raise, gmax_growth)
+    rtot = _pair_rates(npairs, kpair, gmax, cum)
+    if rtot <= 0.0:
+        return t_end
     s0 = rs[0]
     s1 = rs[1]
     s2 = rs[2]
@@ -385,6 +468,31 @@ def event_loop(t, t_end, state, offsets, masses, beta, var, diff,
                 gc = state[a, c] - state[b, c]
                 g[c] = gc
                 g2 += gc * gc
+        elif general:
+            # per-axis bath temperatures and constant forces (as ou_advance_general)
+            ea, fa, oa = ou_decay(beta[i], t - state[a, d])
+            eb, fb, ob = ou_decay(beta[j], t - state[b, d])
+            dea = 0.0
+            deb = 0.0
+            g2 = 0.0
+            for c in range(d):
+                va0 = state[a, c]
+                vb0 = state[b, c]
+                za, s0, s1, s2, s3 = _xo_normal(s0, s1, s2, s3, ki, wi, fi)
+                zb, s0, s1, s2, s3 = _xo_normal(s0, s1, s2, s3, ki, wi, fi)
+                va1 = ea * va0 + drift[i, c] * oa + fa * sqvar[i, c] * za
+                vb1 = eb * vb0 + drift[j, c] * ob + fb * sqvar[j, c] * zb
+                state[a, c] = va1
+                state[b, c] = vb1
+                dea += va1 * va1 - va0 * va0
+                deb += vb1 * vb1 - vb0 * vb0
+                gc = va1 - vb1
+                g[c] = gc
+                g2 += gc * gc
+            state[a, d] = t
+            state[b, d] = t
+            e_bath[i] += 0.5 * mi * dea
+            e_bath[j] += 0.5 * mj * deb
         else:
             # advance both particles to t with the exact OU propagator (as ou_advance)
             ea, sda = ou_factors(beta[i], var[i], diff[i], t - state[a, d])
@@ -434,6 +542,18 @@ def event_loop(t, t_end, state, offsets, masses, beta, var, diff,
             w4_coll[i] += a1 * a1 - a0 * a0
             w4_coll[j] += b1 * b1 - b0 * b0
             n_coll[p] += 1
+            if nobath and (a1 > vmax2[i] or b1 > vmax2[j]):
+                changed = False
+                if a1 > vmax2[i]:
+                    vmax2[i] = a1
+                    changed |= _raise_to_speed_bound(i, pair_i, pair_j, vmax2, gmax, n_raise,
+                                                     gmax_growth)
+                if b1 > vmax2[j]:
+                    vmax2[j] = b1
+                    changed |= _raise_to_speed_bound(j, pair_i, pair_j, vmax2, gmax, n_raise,
+                                                     gmax_growth)
+                if changed:
+                    rtot = _pair_rates(npairs, kpair, gmax, cum)
     rs[0] = s0
     rs[1] = s1
     rs[2] = s2
@@ -452,11 +572,24 @@ def synchronize(t, state, offsets, masses, beta, var, diff, rs, ki, wi, fi, e_ba
 
 
 @njit(**JIT_OPTIONS)
-def sample_moments(state, offsets, speed_edges_max, n_speed, comp_edges_max, n_comp,
+def synchronize_general(t, state, offsets, masses, beta, sqvar, drift, rs, ki, wi, fi, e_bath):
+    """Advance every particle to time ``t`` with per-axis bath temperatures and forces
+    (:func:`ou_advance_general`)."""
+    ns = offsets.shape[0] - 1
+    for i in range(ns):
+        for a in range(offsets[i], offsets[i + 1]):
+            e_bath[i] += ou_advance_general(state, a, t, beta[i], sqvar[i], drift[i], masses[i],
+                                            rs, ki, wi, fi)
+
+
+@njit(**JIT_OPTIONS)
+def sample_moments(state, offsets, shift, speed_edges_max, n_speed, comp_edges_max, n_comp,
                    moments, speed_counts, comp_counts):
     """Moments and histograms of a synchronised snapshot (``state`` as in :func:`event_loop`).
 
-    ``moments[i] = (<|v|^2>, <|v|^4>, <|v|^6>)`` of species i (bath frame, velocity^k units).
+    ``moments[i] = (<|w|^2>, <|w|^4>, <|w|^6>)`` of species i with ``w = v - shift[i]``
+    (velocity^k units): ``shift`` zero gives bath-frame moments (bit for bit: ``v - 0.0 = v``),
+    the species' mean velocity ``u_i`` gives peculiar moments (PHYSICS.md 5).
     Histograms (added to the int64 counters) of the reduced speed ``c = |v| / sqrt(2 T_i/m_i)`` on
     ``n_speed`` equal bins of [0, speed_edges_max) and of every Cartesian component
     ``w = v_x / sqrt(T_i/m_i)`` on ``n_comp`` equal bins of [-comp_edges_max, comp_edges_max),
@@ -475,7 +608,8 @@ def sample_moments(state, offsets, speed_edges_max, n_speed, comp_edges_max, n_c
         for a in range(o0, o1):
             v2 = 0.0
             for c in range(d):
-                v2 += state[a, c] * state[a, c]
+                w = state[a, c] - shift[i, c]
+                v2 += w * w
             s2 += v2
             s4 += v2 * v2
             s6 += v2 * v2 * v2
@@ -493,7 +627,7 @@ def sample_moments(state, offsets, speed_edges_max, n_speed, comp_edges_max, n_c
         for a in range(o0, o1):
             v2 = 0.0
             for c in range(d):
-                vc = state[a, c]
+                vc = state[a, c] - shift[i, c]
                 v2 += vc * vc
                 x = (vc * ws + comp_edges_max) * wscale
                 if x >= 0.0 and x < n_comp:

@@ -17,7 +17,9 @@ import math
 import numpy as np
 
 __all__ = ["integrated_autocorrelation_time", "mser_truncation", "choose_batches",
-           "batch_values"]
+           "batch_values", "batch_plan", "BatchPlan", "BATCH_METHOD"]
+
+from dataclasses import dataclass
 
 
 def integrated_autocorrelation_time(x, c: float = 5.0) -> float:
@@ -96,3 +98,28 @@ def batch_values(series: np.ndarray, b: int, nb: int) -> np.ndarray:
     series = np.asarray(series)
     use = series[series.shape[0] - b * nb:]
     return use.reshape((nb, b) + series.shape[1:]).mean(axis=1)
+
+
+#: how the standard errors are made (the dataset's ``stderr_method`` attribute)
+BATCH_METHOD = "batch means, batch length about 10 integrated autocorrelation times"
+
+
+@dataclass(frozen=True)
+class BatchPlan:
+    """Batch length (samples), batches per replica, whether they are long and many enough,
+    the factor applied to the batch-means standard error, and the message if not adequate."""
+
+    length: int
+    batches: int
+    adequate: bool
+    inflation: float = 1.0
+    message: str = ""
+
+
+def batch_plan(n: int, tau: float, replicas: int = 1) -> BatchPlan:
+    """:func:`choose_batches` for ``n`` used samples per replica, with its verdict."""
+    b, nb, adequate = choose_batches(n, tau)
+    msg = "" if adequate else (
+        f"only {n} samples after equilibration for tau_int = {tau:.3g}: batches shorter "
+        f"than 4 tau_int, error bars may be too small; run longer")
+    return BatchPlan(b, nb, adequate, 1.0, msg)
