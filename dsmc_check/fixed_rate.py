@@ -197,6 +197,8 @@ def run(scene, particles=None, time=None, seed=None, progress=None, collision_ti
     """
     from kinetic import dataset as kd
 
+    from .spatial.schema import homogeneous_dataset
+
     if isinstance(scene, str) or scene is None or hasattr(scene, "__fspath__"):
         from kinetic.scene import load_scene
         scene = load_scene(scene)
@@ -212,9 +214,9 @@ def run(scene, particles=None, time=None, seed=None, progress=None, collision_ti
     wall0 = _time.perf_counter()
     rec = simulate(system, tau_c, t_total, dt, seed, H._initial_temperatures(scene), progress)
     wall = _time.perf_counter() - wall0
-    ds = H._dataset(scene, system, rec, dict(particles=particles, time=t_total, seed=seed,
-                                             sample_interval=dt, burn_in=burn, tau_c=tau_c),
-                    wall, kd)
+    ds = homogeneous_dataset(scene, system, rec, dict(particles=particles, time=t_total,
+                                                      seed=seed, sample_interval=dt,
+                                                      burn_in=burn, tau_c=tau_c), wall)
     k0 = min(rec["n_done"], int(round(ds.attrs["equilibration_time"] / dt)))
     t_used = max(rec["n_done"] - k0, 1) * dt
     init = rec["n_init"][k0:].sum(axis=0) / (system.counts * t_used)

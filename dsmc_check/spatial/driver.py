@@ -186,6 +186,7 @@ def run(scene, particles=None, time=None, seed=None, progress=None):
     from kinetic import dataset as kd
 
     from . import sampling
+    from .schema import homogeneous_dataset
 
     if isinstance(scene, str) or scene is None or hasattr(scene, "__fspath__"):
         from kinetic.scene import load_scene
@@ -201,8 +202,8 @@ def run(scene, particles=None, time=None, seed=None, progress=None):
     system = H.build_system(scene.dimension, scene.masses, scene.diameters, scene.densities,
                             scene.restitution, scene.friction, scene.diffusion, s.particles)
     assert np.array_equal(system.counts, s.counts)
-    ds = H._dataset(scene, system, rec, dict(particles=s.particles, time=s.time, seed=s.seed,
-                                             sample_interval=s.sample_interval,
-                                             burn_in=s.burn_in, tau_c=s.tau), wall, kd)
+    ds = homogeneous_dataset(scene, system, rec, dict(
+        particles=s.particles, time=s.time, seed=s.seed, sample_interval=s.sample_interval,
+        burn_in=s.burn_in, tau_c=s.tau), wall)
     sampling.add_spatial(ds, scene, s, rec, eng, kd)
     return ds
