@@ -71,7 +71,8 @@ def main(argv=None) -> int:
         from . import homogeneous
         ds = homogeneous.run(scene, particles=args.particles, time=args.time, seed=args.seed,
                              progress=args.progress)
-        from kinetic.dataset import summary, write_dataset
+        from kinetic.dataset import write_dataset
+        from kinetic.report import summary
         if args.output:
             write_dataset(ds, args.output)
     except (SceneError, ValueError, OSError) as exc:

@@ -25,7 +25,7 @@ import xarray as xr
 __all__ = [
     "VARIABLES", "SPEED_EDGES", "COMPONENT_EDGES", "TAIL_C", "STATUS_OK", "STATUS_NOT_CONVERGED",
     "STATUS_FAILED", "new_dataset", "set_var", "set_status", "add_reduced_speed_coords",
-    "write_dataset", "open_dataset", "summary", "provenance",
+    "write_dataset", "open_dataset", "provenance",
 ]
 
 SPEED_EDGES = np.linspace(0.0, 6.0, 61)
@@ -122,6 +122,15 @@ def _threads() -> int:
         return os.cpu_count() or 1
 
 
+def _version() -> str:
+    from . import __version__
+    return __version__
+
+
+def _now() -> str:
+    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+
+
 def provenance() -> dict:
     """Provenance attributes: package version, git commit, library versions, threads, time."""
     from . import __version__
@@ -149,7 +158,10 @@ def new_dataset(scene, method: str) -> xr.Dataset:
     for name, values in (("mass", scene.masses), ("diameter", scene.diameters),
                          ("density", scene.densities), ("concentration", scene.concentrations)):
         set_var(ds, name, ("species",), values)
-    ds.attrs.update({"Conventions": "CF-1.8", "method": method, "scene": scene.to_json(),
+    ds.attrs.update({"Conventions": "CF-1.8", "title": f"{method} result for scene {scene.name}",
+                     "source": f"kinetic {_version()} ({method})",
+                     "history": f"{_now()} created by kinetic ({method})",
+                     "method": method, "scene": scene.to_json(),
                      "scene_name": scene.name, "dimension": int(scene.dimension),
                      "bath_recipe": scene.bath.recipe, "message": ""})
     ds.attrs.update(provenance())
@@ -222,13 +234,35 @@ def _netcdf_ready(ds: xr.Dataset) -> xr.Dataset:
     return ds
 
 
+def _remove_stale_temporaries(folder: Path, name: str) -> None:
+    """Delete ``<name>.tmp<pid>-*`` files whose writer process is gone (a killed writer)."""
+    for tmp in folder.glob(f"{name}.tmp*"):
+        pid = tmp.name[len(name) + 4:].split("-", 1)[0]
+        if not pid.isdigit():
+            alive = False      # the older naming without a pid: its writer ended long ago
+        else:
+            try:
+                os.kill(int(pid), 0)
+                alive = True
+            except ProcessLookupError:
+                alive = False
+            except PermissionError:
+                alive = True
+        if not alive:
+            try:
+                tmp.unlink()
+            except OSError:
+                pass
+
+
 def write_dataset(ds: xr.Dataset, path) -> None:
     """Write ``ds`` to netCDF atomically: a temporary file in the same folder (fsynced), then
     ``os.replace``.  An interrupted write leaves any previous file at ``path`` intact."""
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
     folder.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=path.name + ".tmp")
+    _remove_stale_temporaries(folder, path.name)
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f"{path.name}.tmp{os.getpid()}-")
     os.close(fd)
     try:
         with _NETCDF_LOCK:
@@ -257,53 +291,3 @@ def open_dataset(path) -> xr.Dataset:
     """Open a kinetic netCDF file fully into memory (the file is closed again)."""
     with _NETCDF_LOCK, xr.open_dataset(path, engine="netcdf4") as ds:
         return ds.load()
-
-
-def _fmt(x) -> str:
-    x = float(x)
-    return "nan" if not np.isfinite(x) else f"{x:.6g}"
-
-
-def summary(ds: xr.Dataset) -> str:
-    """Short human-readable summary of a kinetic dataset (used by ``kinetic info``)."""
-    a = ds.attrs
-    lines = [f"method: {a.get('method', '?')}   scene: {a.get('scene_name', '?')}   "
-             f"d = {a.get('dimension', '?')}   bath recipe: {a.get('bath_recipe', '?')}"]
-    if "status" in ds:
-        st = int(ds["status"].values)
-        meaning = dict(enumerate(_STATUS_FLAGS["flag_meanings"].split())).get(st, "?")
-        lines.append(f"status: {st} ({meaning})" + (f"   message: {a['message']}"
-                                                     if a.get("message") else ""))
-    if "species" in ds.coords:
-        cols = [n for n in ("mass", "concentration", "temperature", "a2", "a3", "cooling_rate")
-                if n in ds and ds[n].dims == ("species",)]
-        head = f"  {'species':<12}" + "".join(f" {c:>20}" for c in cols)
-        lines.append(head)
-        for i, sp in enumerate(ds["species"].values):
-            row = f"  {str(sp):<12}"
-            for c in cols:
-                v = _fmt(ds[c].values[i])
-                err = next((e for e in (f"{c}_stderr", f"{c}_error") if e in ds), None)
-                if err is not None and ds[err].dims == ("species",):
-                    v += f" ± {float(ds[err].values[i]):.1g}"
-                row += f" {v:>20}"
-            lines.append(row)
-    if "temperature_ratio" in ds:
-        r = f"T_1/T_2 = {_fmt(ds['temperature_ratio'].values)}"
-        for e in ("temperature_ratio_stderr", "temperature_ratio_error"):
-            if e in ds:
-                r += f" ± {float(ds[e].values):.2g}"
-        lines.append(r)
-    extra = [n for n in ds.data_vars if n not in ("mass", "diameter", "density", "concentration",
-                                                   "temperature", "a2", "a3", "cooling_rate",
-                                                   "temperature_ratio", "status")
-             and not n.endswith(("_stderr", "_error"))]
-    if "wall_time" in ds:
-        lines.append(f"wall time: {_fmt(ds['wall_time'].values)} s")
-    if extra:
-        lines.append("variables: " + ", ".join(f"{n}{tuple(ds[n].dims)}" for n in extra
-                                               if n != "wall_time"))
-    prov = [f"{k} = {a[k]}" for k in ("kinetic_version", "git_commit", "created") if k in a]
-    if prov:
-        lines.append("; ".join(prov))
-    return "\n".join(lines)

@@ -90,7 +90,8 @@ def test_write_open_round_trip(tmp_path):
         assert "long_name" in back[name].attrs and "units" in back[name].attrs, name
     # file is closed: it can be replaced again at once
     D.write_dataset(ds, p)
-    text = D.summary(back)
+    from kinetic.report import summary
+    text = summary(back)
     assert "dsmc" in text and "light" in text and "heavy" in text and "T_1/T_2 = 0.5" in text
     assert "not_converged" in text
 
@@ -150,3 +151,46 @@ def test_killed_writer_leaves_previous_file_intact(tmp_path):
     assert p.read_bytes() == before
     back = D.open_dataset(p)
     np.testing.assert_allclose(back["temperature"].values, [0.3, 0.6])
+
+
+def test_stale_temporaries_of_dead_writers_are_removed(tmp_path):
+    """A killed writer leaves ``out.nc.tmp<pid>-*``; the next write removes it (its pid is
+    gone), but never a temporary file of a live writer."""
+    p = tmp_path / "out.nc"
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    stale = tmp_path / f"out.nc.tmp{dead.pid}-abc"
+    stale.write_bytes(b"partial")
+    old_style = tmp_path / "out.nc.tmpq1w2e3"
+    old_style.write_bytes(b"partial")
+    live = tmp_path / f"out.nc.tmp{os.getpid()}-xyz"
+    live.write_bytes(b"in progress")
+    D.write_dataset(_full_dataset(), p)
+    assert p.is_file() and not stale.exists() and not old_style.exists() and live.exists()
+
+
+def test_global_attributes_that_cf_recommends():
+    ds = D.new_dataset(load_scene("paper_default"), "grid")
+    for key in ("Conventions", "title", "source", "history"):
+        assert ds.attrs.get(key), key
+    assert "paper_default" in ds.attrs["title"]
+
+
+def test_info_summarises_compare_and_sweep_files(tmp_path):
+    """``kinetic info`` reads files with a method dimension or sweep axes (it crashed on them)."""
+    from kinetic.compare import stack_methods
+    from kinetic.report import summary
+    scene = load_scene("paper_default")
+    a, b = _full_dataset(), _full_dataset()
+    cmp = stack_methods({"closure": a, "dsmc": b})
+    text = summary(cmp)
+    assert "closure:" in text and "dsmc:" in text and "status over (method: 2)" in text
+    sw = xr.concat([cmp, cmp], dim="alpha").assign_coords(alpha=("alpha", [0.5, 0.9]))
+    text = summary(sw)
+    assert "axis alpha: 2 values from 0.5 to 0.9" in text
+    p = tmp_path / "c.nc"
+    D.write_dataset(cmp, p)
+    r = subprocess.run([sys.executable, "-m", "kinetic", "info", str(p)], capture_output=True,
+                       text=True)
+    assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr
+    assert scene.name in r.stdout or "method" in r.stdout

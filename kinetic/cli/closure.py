@@ -23,7 +23,8 @@ def _floats(text: str, what: str) -> list[float]:
 
 def main(args) -> int:
     from ..closure import closure_dataset, closure_table
-    from ..dataset import summary, write_dataset
+    from ..dataset import write_dataset
+    from ..report import summary
 
     out = check_output(args.output)
     scene = scene_from_args(args)

@@ -8,7 +8,8 @@ __all__ = ["info", "scenes", "plan"]
 
 def info(args) -> int:
     """Short summary of an output file."""
-    from ..dataset import open_dataset, summary
+    from ..dataset import open_dataset
+    from ..report import summary
     try:
         ds = open_dataset(args.path)
     except FileNotFoundError:
