@@ -138,7 +138,8 @@ def _equilibrate(system, rec, cfg):
         k_mser = max(k_mser, kk)
         equilibrated = equilibrated and ok
     used = m_done - k_burn - k_mser
-    taus = [st.integrated_autocorrelation_time(s_[k_mser:]) for s_ in series] if used >= 4 else []
+    taus = ([st.integrated_autocorrelation_time(s_[k_mser:], bias_correct=True)
+             for s_ in series] if used >= 4 else [])
     tau = float(np.nanmax(taus)) if taus and np.any(np.isfinite(taus)) else math.nan
     return k_burn + k_mser, equilibrated, tau
 

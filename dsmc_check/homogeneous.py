@@ -442,10 +442,10 @@ def _resolve(scene, particles, time, seed):
     if not (burn >= 0 and math.isfinite(burn)):
         raise ValueError(f"dsmc.burn_in = {burn}: must be a non-negative finite number")
     dt = min(dt, time)
-    if burn >= time - 2 * dt:
+    if burn >= time or (burn > 0 and burn > time - 2 * dt):
         raise ValueError(f"dsmc.burn_in = {burn:g}: leaves fewer than 2 samples of the run "
                          f"(time = {time:g}, sample_interval = {dt:g}); need burn_in < "
-                         f"{time - 2 * dt:g} or a longer time")
+                         f"{max(time - 2 * dt, 0.0):g} or a longer time")
     return particles, time, seed, dt, burn, tau_c
 
 
@@ -479,7 +479,7 @@ def resource_estimate(scene, particles: int, time: float, sample_interval: float
 
 
 def run(scene, particles=None, time=None, seed=None, progress=None, replicas: int = 1,
-        allow_large: bool = False):
+        allow_large: bool = False, on_sampled=None):
     """Homogeneous DSMC of ``scene``; returns an xarray Dataset in the shared schema.
 
     particles: total number N (default ``[dsmc] particles`` or :data:`DEFAULT_PARTICLES`);
@@ -488,7 +488,9 @@ def run(scene, particles=None, time=None, seed=None, progress=None, replicas: in
     progress: None -> a bar on stderr only when stderr is a TTY; replicas: independent copies
     of the N-particle system run in parallel processes, one per core
     (:mod:`dsmc_check.replicas`), combined into one estimate; allow_large: skip the up-front
-    memory and time limits (:mod:`kinetic.limits`).
+    memory and time limits (:mod:`kinetic.limits`); on_sampled: called without arguments when
+    the sampling has ended (the command line then shields the analysis and the write from a
+    further Ctrl-C).
 
     Statistics (:mod:`dsmc_check.analysis`): the first part of the run is discarded
     (``[dsmc] burn_in``, then MSER-5 on the monitored series); standard errors by batch means
@@ -515,6 +517,8 @@ def run(scene, particles=None, time=None, seed=None, progress=None, replicas: in
     wall0 = _time.perf_counter()
     t_init = _initial_temperatures(scene)
     recs = rp.run_replicas(system, t_total, dt, seed, t_init, replicas, progress)
+    if on_sampled is not None:
+        on_sampled()
     wall = _time.perf_counter() - wall0
     return analysis.dataset(scene, system, recs, dict(particles=particles, time=t_total,
                                                       seed=seed, sample_interval=dt,

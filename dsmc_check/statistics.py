@@ -22,11 +22,16 @@ __all__ = ["integrated_autocorrelation_time", "mser_truncation", "choose_batches
 from dataclasses import dataclass
 
 
-def integrated_autocorrelation_time(x, c: float = 5.0) -> float:
+def integrated_autocorrelation_time(x, c: float = 5.0, bias_correct: bool = False) -> float:
     """Integrated autocorrelation time of the series ``x`` (samples), Sokal's windowing.
 
     ``tau_int = 1/2 + sum_{k=1}^{W} rho(k)``; ``tau_int = 0.5`` for uncorrelated samples.
     Returns nan for fewer than 4 samples and 0.5 for a constant series.
+    ``bias_correct``: the autocovariances of a series whose own mean was subtracted are low by
+    the variance of that mean, ``2 tau sigma^2 / n``, at every lag, so the windowed sum is low
+    by about ``2 W tau / n`` (Priestley, Spectral Analysis and Time Series (1981), sec. 5.3);
+    returns ``tau / (1 - 2 W / n)`` (denominator at least 1/2).  Matters for short series
+    (n of tens of tau); a few per cent beyond a thousand samples.
     """
     x = np.asarray(x, dtype=np.float64)
     n = x.size
@@ -45,7 +50,10 @@ def integrated_autocorrelation_time(x, c: float = 5.0) -> float:
         tau += rho[w]
         if w >= c * tau:
             break
-    return float(max(tau, 0.5))
+    tau = max(tau, 0.5)
+    if bias_correct:
+        tau /= max(0.5, 1.0 - 2.0 * w / n)
+    return float(tau)
 
 
 def mser_truncation(x, batch: int = 5) -> tuple[int, bool]:
@@ -101,7 +109,16 @@ def batch_values(series: np.ndarray, b: int, nb: int) -> np.ndarray:
 
 
 #: how the standard errors are made (the dataset's ``stderr_method`` attribute)
-BATCH_METHOD = "batch means, batch length about 10 integrated autocorrelation times"
+BATCH_METHOD = ("batch means over replicas, batch length about 10 integrated autocorrelation "
+                "times (at least 8 batches), times the first-order bias correction "
+                "(1 - tau_int/b)^(-1/2); status 1 below 100 tau_int of samples")
+
+#: a run is trusted (status 0) with at least this many integrated autocorrelation times of
+#: used samples per replica (10 batches of 10 tau_int)
+MIN_TAUS = 100.0
+#: fewest batches per replica (8 batches: the standard error's own relative scatter is about
+#: 1/sqrt(2 * 7) = 27 %)
+MIN_BATCHES = 8
 
 
 @dataclass(frozen=True)
@@ -117,9 +134,31 @@ class BatchPlan:
 
 
 def batch_plan(n: int, tau: float, replicas: int = 1) -> BatchPlan:
-    """:func:`choose_batches` for ``n`` used samples per replica, with its verdict."""
-    b, nb, adequate = choose_batches(n, tau)
+    """Batches for ``n`` used samples per replica and integrated autocorrelation time ``tau``.
+
+    Batch length ``b = ceil(10 tau)``; if fewer than :data:`MIN_BATCHES` batches of that length
+    fit, ``b = n // MIN_BATCHES``.  The batch-means variance of batches of length b is low by
+    about ``tau/b`` (for ``rho(k) = exp(-k/tau)``: ``var(batch mean) = (2 tau sigma^2 / b)
+    (1 - tau/b (1 - e^(-b/tau)))``; Flegal & Jones, Ann. Stat. 38, 1034 (2010) on batch-means
+    consistency), so the standard error is multiplied by ``(1 - tau/b)^(-1/2)`` (b at least
+    2 tau for the factor).  Adequate (status 0) with at least :data:`MIN_TAUS` tau of samples
+    per replica; otherwise the message says what is missing.  (Why not fewer samples: ``tau``
+    itself is estimated low from a short series, and MSER truncation of a short stationary
+    series cuts its early fluctuations; measured on the elastic 1:10 mixture, 186 samples of
+    tau ~ 3.3: seed scatter 1.7-2.0x the error of 16 batches.)
+    """
+    if n < 2:
+        return BatchPlan(max(n, 1), min(n, 1), False, 1.0, "fewer than 2 samples")
+    t = tau if np.isfinite(tau) else 0.5
+    b = max(1, int(math.ceil(10.0 * t)))
+    if n // b < MIN_BATCHES:
+        b = max(1, n // MIN_BATCHES)
+    nb = n // b
+    infl = 1.0 / math.sqrt(1.0 - min(t / b, 0.5))
+    adequate = n >= MIN_TAUS * t and np.isfinite(tau)
     msg = "" if adequate else (
-        f"only {n} samples after equilibration for tau_int = {tau:.3g}: batches shorter "
-        f"than 4 tau_int, error bars may be too small; run longer")
-    return BatchPlan(b, nb, adequate, 1.0, msg)
+        f"only {n} samples after equilibration for tau_int = {t:.3g} samples ({n / t:.3g} "
+        f"tau_int, {MIN_TAUS:g} needed): error bars from {nb} batches of {b / t:.2g} tau_int "
+        f"(inflated by {infl:.3g}) may still be too small; run longer"
+        + (" or with more replicas" if replicas > 1 else ""))
+    return BatchPlan(b, nb, adequate, infl, msg)

@@ -14,6 +14,7 @@ Two rules shared by every command that writes netCDF (``kinetic run``, ``dsmc-ch
 from __future__ import annotations
 
 import os
+import tempfile
 from pathlib import Path
 
 __all__ = ["OutputPathError", "check_output_path", "place_result", "SUFFIX"]
@@ -48,11 +49,25 @@ def check_output_path(path, option: str = "-o") -> Path:
         anc = anc.parent
     if anc.exists() and not anc.is_dir():
         raise OutputPathError(f"{option} {path}: {anc} is a file, not a folder")
-    if not os.access(anc, os.W_OK | os.X_OK):
+    if not os.access(anc, os.W_OK | os.X_OK) or not _can_create(anc):
         raise OutputPathError(f"{option} {path}: folder {anc} is not writable")
     if p.exists() and not os.access(p, os.W_OK):
         raise OutputPathError(f"{option} {path}: the existing file is not writable")
     return p
+
+
+def _can_create(folder: Path) -> bool:
+    """Probe: can a file be created in ``folder`` (read-only mounts, pseudo file systems)?"""
+    try:
+        fd, tmp = tempfile.mkstemp(dir=folder, prefix=".kinetic-write-probe-")
+    except OSError:
+        return False
+    os.close(fd)
+    try:
+        os.unlink(tmp)
+    except OSError:
+        pass
+    return True
 
 
 def place_result(path, status: int, overwrite: bool = False) -> tuple[Path, str]:

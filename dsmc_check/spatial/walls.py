@@ -56,7 +56,7 @@ from .rng import PARALLEL_OPTIONS, block_state
 
 __all__ = ["BOTTOM_THERMAL", "BOTTOM_THERMAL_MASS_BLIND", "BOTTOM_HARMONIC", "HARMONIC_TOL",
            "HARMONIC_MAXIT", "MAX_WALL_EVENTS", "floor_time", "ceiling_time", "harmonic_time",
-           "wall_position", "wall_params", "stream_walls", "check_inside", "mechanical_energy",
+           "wall_position", "wall_params", "params_from_scene", "stream_walls", "check_inside", "mechanical_energy",
            "BLOCK"]
 
 #: bottom-wall kinds (integer codes passed to the kernels)
@@ -290,6 +290,23 @@ def wall_params(kind, gravity, t_wall=0.0, amp=0.0, omega=0.0, alpha_w=1.0):
     wp[WP_OMEGA] = omega
     wp[WP_ALPHA] = alpha_w
     return wp
+
+
+def params_from_scene(scene) -> np.ndarray:
+    """``wp`` of :func:`stream_walls` for a scene with ``[space] boundaries = [..., "walls"]``:
+    gravity, the bottom wall (thermal: T_w, mass-aware or printed; harmonic: A, omega, alpha_w;
+    elastic: a harmonic wall with A = 0, alpha_w = 1); the top wall is elastic."""
+    space = scene.space
+    if space is None or space.boundaries[-1] != "walls":
+        raise ValueError("scene has no walls: need [space] boundaries = [..., 'walls']")
+    w = space.bottom_wall
+    if w.kind == "thermal":
+        kind = BOTTOM_THERMAL if w.mass_aware else BOTTOM_THERMAL_MASS_BLIND
+        return wall_params(kind, space.gravity, t_wall=w.temperature)
+    if w.kind == "harmonic":
+        return wall_params(BOTTOM_HARMONIC, space.gravity, amp=w.amplitude,
+                           omega=w.frequency, alpha_w=w.restitution)
+    return wall_params(BOTTOM_HARMONIC, space.gravity, amp=0.0, omega=1.0, alpha_w=1.0)
 
 
 @njit(**PARALLEL_OPTIONS)
