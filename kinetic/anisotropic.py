@@ -1,0 +1,575 @@
+"""Anisotropic homogeneous states on Cartesian grids (d = 2): steady states and relaxation.
+
+    solve(scene, preset="standard", progress=None) -> xarray.Dataset (shared schema)
+
+For scenes the radial grids cannot hold (PHYSICS.md section 12): a bath temperature per axis
+(recipe 1 or 2, T_b = diag(T_x, T_y)), a constant force F_i per species, an anisotropic or
+drifting initial state. Unknowns u_i = ln f_i on one Cartesian grid per species
+(``grid.cartesian``), operators ``operators.cartesian_collision`` and ``operators.cartesian_fp``.
+
+Steady state: Newton-Krylov on the relative residual
+
+    R_i = (sum_j J_ij + FP_i f_i) / (nu_i f_i) + (sum W f_i - n_i) / n_i,
+
+(the second term, constant over the nodes, restores regularity: the rows of one species are
+dependent because every pair conserves mass exactly, and it pins the mass), GMRES with
+finite-difference Jacobian-vector products (one operator call each), right-preconditioned by
+the local part of the Jacobian, -diag(gain_i / (nu_i f_i)) + diag(1/nu_i) dP_i/du (a sparse
+9-point cross per species, factorised by SuperLU), Eisenstat-Walker forcing terms and
+backtracking on the RMS residual. A dense Jacobian (N^2 x N^2 per species pair, 134 MB at
+64 x 64) is never formed.
+
+Pipeline of ``solve``: closure temperatures -> sizing solve on a coarse grid (re-centres every
+grid at the computed drift and rescales it per axis to the computed temperatures) -> two final
+grids (N and 2N per axis), each started from the previous solution, Richardson extrapolation
+(fourth order) with |X_2N - X_N| as the grid error, a refined-quadrature Newton step for the
+quadrature error -> diagnostics (the exact per-axis moment identities by an independent
+weak-form quadrature) -> dataset.
+"""
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import asdict, dataclass, replace
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import LinearOperator, gmres, splu
+
+from .closure import closure_temperatures
+from .dataset import (STATUS_FAILED, STATUS_NOT_CONVERGED, STATUS_OK, add_reduced_speed_coords,
+                      new_dataset, set_status, set_var)
+from .grid.cartesian import CartesianGrid
+from .operators.cartesian_collision import CartesianCollisionOperator, CartesianResolution
+from .operators.cartesian_fp import CartesianFokkerPlanck
+from .scene import SceneError
+
+
+# ---------------------------------------------------------------- scene fields
+@dataclass(frozen=True)
+class Driving:
+    """Per-species bath and force of an anisotropic scene: friction beta_i, diffusion per axis
+    D_ik, acceleration F_ik / m_i; bath temperature per axis T_k."""
+
+    friction: np.ndarray
+    diffusion: np.ndarray     # (S, 2)
+    accel: np.ndarray         # (S, 2)
+    force: np.ndarray         # (S, 2)
+    axis_temperatures: np.ndarray  # (2,)
+
+
+def driving(scene, axis_temperatures=None, forces=None) -> Driving:
+    """Bath and forces from the scene (``scene.bath.axis_temperatures``,
+    ``scene.species[i].force`` where present) or the arguments; SceneError where undefined."""
+    S = scene.n_species
+    if scene.dimension != 2:
+        raise SceneError(f"system.dimension = {scene.dimension}: the anisotropic (Cartesian) "
+                         "representation exists for d = 2 only (the axisymmetric d = 3 grid is "
+                         "not built)")
+    if axis_temperatures is None:
+        axis_temperatures = getattr(scene.bath, "axis_temperatures", None)
+    if forces is None:
+        fs = [getattr(s, "force", None) for s in scene.species]
+        forces = None if all(f is None for f in fs) else [f if f is not None else (0.0, 0.0)
+                                                          for f in fs]
+    rec = scene.bath.recipe
+    if rec == "none":
+        raise SceneError("bath.recipe = 'none': no driven steady state (the Cartesian solver "
+                         "needs a bath)")
+    Tb = float(scene.bath_temperature)
+    if axis_temperatures is None:
+        Tk = np.full(2, Tb)
+    else:
+        Tk = np.asarray(axis_temperatures, float).ravel()
+        if Tk.size != 2 or not np.all(np.isfinite(Tk)) or np.any(Tk <= 0):
+            raise SceneError(f"bath.temperature = {np.asarray(axis_temperatures).tolist()}: need "
+                             "2 positive numbers [T_x, T_y] in d = 2")
+        if rec == "white_noise" and Tk[0] != Tk[1]:
+            raise SceneError("bath.temperature per axis: only with friction (recipe 1 or 2); "
+                             "white noise has no bath temperature")
+    F = np.zeros((S, 2)) if forces is None else np.asarray(forces, float).reshape(S, 2)
+    if not np.all(np.isfinite(F)):
+        raise SceneError(f"species.force = {F.tolist()}: must be finite")
+    beta = np.asarray(scene.friction, float)
+    if np.any(F != 0) and np.all(beta == 0):
+        raise SceneError("species.force with bath.recipe = 'white_noise': no friction balances "
+                         "the force (collisions conserve total momentum), so there is no steady "
+                         "state; use recipe 1 or 2")
+    m = scene.masses
+    if rec == "white_noise":
+        D = np.repeat(np.asarray(scene.diffusion, float)[:, None], 2, axis=1)
+    else:
+        D = beta[:, None] * Tk[None, :] / m[:, None]
+    if np.any(D.sum(1) <= 0):
+        raise SceneError("bath: every species needs a positive noise strength")
+    return Driving(beta, D, F / m[:, None], F, Tk)
+
+
+# ---------------------------------------------------------------- presets
+@dataclass(frozen=True)
+class CartesianPreset:
+    points: tuple = (32, 64)
+    resolution: CartesianResolution = CartesianResolution()
+    tol: float = 1e-9
+    sizing_points: int = 20
+    c_max: float = 7.5
+    quadrature_check: bool = True
+
+
+PRESETS = {
+    "quick": CartesianPreset(points=(16, 24), resolution=CartesianResolution(3, 1.5, 6.0, 10, 2),
+                             tol=1e-7, sizing_points=0, c_max=6.5, quadrature_check=False),
+    "draft": CartesianPreset(points=(20, 32), resolution=CartesianResolution(3, 1.0, 6.0, 12, 2),
+                             tol=1e-8, sizing_points=16, c_max=7.0),
+    "standard": CartesianPreset(points=(32, 64), resolution=CartesianResolution(4, 1.0, 6.0, 16, 3),
+                                tol=1e-9, sizing_points=20, c_max=7.5),
+}
+
+
+def refined(res: CartesianResolution) -> CartesianResolution:
+    return replace(res, partner=res.partner + 2, angles=res.angles + 8, impact=res.impact + 2)
+
+
+def build(scene, drv: Driving, theta, drift, points, c_max, res, shift=0.5):
+    """Grids (centred at ``drift``, scaled to ``theta`` per axis), collision and bath operators."""
+    m = scene.masses
+    grids = [CartesianGrid(int(points), tuple(map(float, drift[i])),
+                           tuple(float(np.sqrt(2 * theta[i][k] / m[i])) for k in range(2)),
+                           float(c_max)) for i in range(scene.n_species)]
+    op = CartesianCollisionOperator(scene, grids, res, shift=shift)
+    fps = [CartesianFokkerPlanck(g, drv.friction[i], drv.diffusion[i], drv.accel[i])
+           for i, g in enumerate(grids)]
+    return grids, op, fps
+
+
+# ---------------------------------------------------------------- steady solver
+@dataclass
+class NKResult:
+    u: list
+    converged: bool
+    residual: float
+    newton_steps: int
+    operator_calls: int
+    linear_iterations: int
+    message: str
+
+
+class Problem:
+    """Residual of the discrete steady equations on given grids and operators."""
+
+    def __init__(self, scene, grids, op, fps):
+        self.grids, self.op, self.fps = grids, op, fps
+        self.n = scene.densities
+        self.sizes = [g.points ** 2 for g in grids]
+        self.off = np.concatenate([[0], np.cumsum(self.sizes)])
+
+    def split(self, x):
+        return [x[self.off[i]:self.off[i + 1]].reshape(g.points, g.points)
+                for i, g in enumerate(self.grids)]
+
+    def residual(self, x):
+        u = self.split(x)
+        Q, nu, gain = self.op.evaluate(u)
+        R = []
+        for i, ui in enumerate(u):
+            f = np.exp(ui)
+            mass = (self.grids[i].weight * f.sum() - self.n[i]) / self.n[i]
+            R.append(((Q[i] + self.fps[i].evaluate(ui)) / (nu[i] * f) + mass).ravel())
+        return np.concatenate(R), (nu, gain)
+
+    def preconditioner(self, x, aux):
+        nu, gain = aux
+        lus = []
+        for i, ui in enumerate(self.split(x)):
+            f = np.exp(ui)
+            d = -(gain[i] / (nu[i] * f)).ravel()
+            A = sp.diags(1.0 / nu[i].ravel()) @ self.fps[i].rate_jacobian(ui) + sp.diags(d)
+            lus.append(splu(A.tocsc()))
+
+        def apply(r):
+            return np.concatenate([lu.solve(r[self.off[i]:self.off[i + 1]])
+                                   for i, lu in enumerate(lus)])
+        N = self.off[-1]
+        return LinearOperator((N, N), matvec=apply)
+
+
+def _log_step(d):
+    """Newton step applied in ln f where f grows and in f where it shrinks (steady.py)."""
+    return np.where(d >= 0.0, d, np.log(np.maximum(1.0 + d, 1e-6)))
+
+
+def newton_krylov(problem, u0, tol=1e-9, max_newton=30, progress=None, eta_max=0.1):
+    """Inexact Newton-Krylov for ``problem.residual`` = 0 from ``u0`` (list of arrays)."""
+    calls0 = problem.op.calls
+    x = np.concatenate([np.asarray(u, float).ravel() for u in u0])
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        R, aux = problem.residual(x)
+        r, rms = float(np.abs(R).max()), float(np.sqrt(np.mean(R * R)))
+        k, lin, eta, rms_old = 0, 0, eta_max, None
+        while r >= tol and k < max_newton and np.isfinite(r):
+            k += 1
+            M = problem.preconditioner(x, aux)
+            scale = 1e-7 * (1.0 + np.sqrt(np.mean(x * x)))
+
+            def jv(v, x=x, R=R):
+                nv = np.sqrt(np.mean(v * v))
+                if nv == 0:
+                    return np.zeros_like(v)
+                e = scale / nv
+                return (problem.residual(x + e * v)[0] - R) / e
+            if rms_old is not None:
+                eta = min(eta_max, max(0.9 * (rms / rms_old) ** 2, 1e-4, 0.5 * tol / rms))
+            count = [0]
+            A = LinearOperator((x.size, x.size), matvec=jv)
+            delta, info = gmres(A, -R, rtol=eta, restart=40, maxiter=3, M=M,
+                                callback=lambda _: count.__setitem__(0, count[0] + 1),
+                                callback_type="pr_norm")
+            lin += count[0]
+            lam, accepted = 1.0, False
+            for _ in range(8):
+                trial = x + _log_step(lam * delta)
+                Rt, auxt = problem.residual(trial)
+                rmst = float(np.sqrt(np.mean(Rt * Rt)))
+                if np.isfinite(rmst) and rmst < (1.0 - 1e-4 * lam) * rms:
+                    accepted = True
+                    break
+                lam *= 0.5
+            if not accepted:
+                break
+            rms_old = rms
+            x, R, aux, rms = trial, Rt, auxt, rmst
+            r = float(np.abs(R).max())
+            if progress is not None:
+                progress(k, r)
+    conv = bool(r < tol)
+    msg = (f"converged: max relative residual {r:.2e} < {tol:.1e}" if conv else
+           f"not converged after {k} Newton steps: max relative residual {r:.2e}")
+    return NKResult(problem.split(x), conv, r, k, problem.op.calls - calls0, lin, msg)
+
+
+# ---------------------------------------------------------------- diagnostics
+def balance_residuals(scene, drv: Driving, grids, u):
+    """Exact per-axis moment identities of a steady state (PHYSICS.md 9 and 12 analogues):
+
+        momentum:  sum_j int m v_k J_ij + n_i (F_k - m beta <v_k>) = 0,
+        energy:    sum_j int v_k^2 J_ij + n_i (2 D_k - 2 beta <v_k^2> + 2 a_k <v_k>) = 0,
+
+    the collisional moments from an independent weak-form double sum over the nodes
+    (``kernels.cartesian.weak_moments_pair``), the rest from the same f's moments. Returns
+    (momentum residual, energy residual), each (S, 2); the energy residual relative to the
+    larger of the bath injection 2 n_i D_k and the collisional turnover (sum over pairs of
+    |moment|), the momentum residual relative to n_i beta_i <v_k^2>^(1/2) + |collisional|."""
+    from .kernels.cartesian import weak_moments_pair
+    from .operators.quadrature import impact_moment
+
+    S = scene.n_species
+    m = scene.masses
+    b3, b5 = impact_moment(2, 3), impact_moment(2, 5)
+    c4 = b3 - b5
+    a4 = b5 - c4
+    pts = []
+    for g, ui in zip(grids, u):
+        X, Y = g.mesh
+        pts.append((X.ravel().copy(), Y.ravel().copy(), (g.weight * np.exp(ui)).ravel()))
+    mom_res = np.zeros((S, 2))
+    en_res = np.zeros((S, 2))
+    for i in range(S):
+        coll = np.zeros(4)
+        gross = np.zeros(4)
+        for j in range(S):
+            alpha = scene.restitution[i, j]
+            kf = (1.0 + alpha) * m[j] / (m[i] + m[j])
+            out = np.zeros((pts[i][0].size, 4))
+            weak_moments_pair(*pts[i], *pts[j], kf, b3, a4, c4, out)
+            out *= scene.sigma[i, j]
+            coll += out.sum(0)
+            gross += np.abs(out).sum(0)
+        X, Y, Wf = pts[i]
+        n = Wf.sum()
+        v1 = np.array([Wf @ X, Wf @ Y]) / n
+        v2 = np.array([Wf @ (X * X), Wf @ (Y * Y)]) / n
+        bath_m = n * (drv.accel[i] - drv.friction[i] * v1)
+        bath_e = n * (2 * drv.diffusion[i] - 2 * drv.friction[i] * v2 + 2 * drv.accel[i] * v1)
+        ref_m = n * np.sqrt(v2) * drv.friction[i] + np.abs(coll[:2]) + 1e-300
+        ref_e = np.maximum(2.0 * n * drv.diffusion[i], gross[2:]) + 1e-300
+        mom_res[i] = (coll[:2] + bath_m) / ref_m
+        en_res[i] = (coll[2:] + bath_e) / ref_e
+    return mom_res, en_res
+
+
+def component_pdfs(grid, u, mass, mom, edges, sub=4):
+    """Marginal pdfs of v_x and v_y (each scaled to unit variance with its own axis temperature
+    around the drift) and of the reduced speed c = |v - u| / sqrt(2 T / m), as bin averages;
+    the interpolant is sampled at sub x sub midpoints per cell."""
+    x, y = grid.axes
+    off = (np.arange(sub) + 0.5) / sub - 0.5
+    xs = (x[:, None] + off[None, :] * grid.h[0]).ravel()
+    ys = (y[:, None] + off[None, :] * grid.h[1]).ravel()
+    XS, YS = np.meshgrid(xs, ys, indexing="ij")
+    f = np.exp(grid.log_f(u, XS, YS))
+    w = f * grid.weight / sub ** 2
+    w = w / w.sum()
+    T = mom["temperature_axis"]
+    zx = (XS - mom["drift"][0]) / np.sqrt(T[0] / mass)
+    zy = (YS - mom["drift"][1]) / np.sqrt(T[1] / mass)
+    width = np.diff(edges)
+    px = np.histogram(zx.ravel(), edges, weights=w.ravel())[0] / width
+    py = np.histogram(zy.ravel(), edges, weights=w.ravel())[0] / width
+    return px, py, f / f.sum()
+
+
+def speed_pdf(grid, u, mass, mom, edges, sub=4):
+    x, y = grid.axes
+    off = (np.arange(sub) + 0.5) / sub - 0.5
+    xs = (x[:, None] + off[None, :] * grid.h[0]).ravel()
+    ys = (y[:, None] + off[None, :] * grid.h[1]).ravel()
+    XS, YS = np.meshgrid(xs, ys, indexing="ij")
+    w = np.exp(grid.log_f(u, XS, YS))
+    w = w / w.sum()
+    c = np.hypot(XS - mom["drift"][0], YS - mom["drift"][1]) / np.sqrt(2 * mom["temperature"] / mass)
+    return np.histogram(c.ravel(), edges, weights=w.ravel())[0] / np.diff(edges)
+
+
+# ---------------------------------------------------------------- pipeline
+@dataclass
+class Solution:
+    grids: list
+    u: list
+    result: NKResult
+    moments: list
+
+
+def _scalars(scene, sol: Solution) -> dict:
+    mo = sol.moments
+    out = {"temperature": np.array([x["temperature"] for x in mo]),
+           "temperature_axis": np.array([x["temperature_axis"] for x in mo]),
+           "drift_velocity": np.array([x["drift"] for x in mo]),
+           "a2": np.array([x["a2"] for x in mo]), "a3": np.array([x["a3"] for x in mo])}
+    if scene.n_species >= 2:
+        out["temperature_ratio"] = np.array(out["temperature"][0] / out["temperature"][1])
+    return out
+
+
+def solve_on(scene, drv, theta, drift, points, c_max, res, u_start, tol, progress=None,
+             max_newton=30, shift=0.5) -> Solution:
+    """One steady solve on grids built from ``theta`` (S, 2) and ``drift`` (S, 2); ``u_start``
+    is a callable grid_list -> list of ln f (the start on the new grids)."""
+    grids, op, fps = build(scene, drv, theta, drift, points, c_max, res, shift=shift)
+    r = newton_krylov(Problem(scene, grids, op, fps), u_start(grids), tol=tol,
+                      max_newton=max_newton, progress=progress)
+    mom = [g.moments(ui, m) for g, ui, m in zip(grids, r.u, scene.masses)]
+    return Solution(grids, r.u, r, mom)
+
+
+def maxwellian_start(scene, theta, drift):
+    def start(grids):
+        return [g.maxwellian_log(scene.densities[i], scene.masses[i], theta[i], drift[i])
+                for i, g in enumerate(grids)]
+    return start
+
+
+def transfer_start(sol: Solution):
+    def start(grids):
+        return [og.log_f(uo, *ng.mesh) for og, uo, ng in zip(sol.grids, sol.u, grids)]
+    return start
+
+
+def _preset(preset, overrides) -> CartesianPreset:
+    if isinstance(preset, CartesianPreset):
+        p = preset
+    elif preset in PRESETS:
+        p = PRESETS[preset]
+    else:
+        raise ValueError(f"preset = {preset!r}: allowed are {', '.join(PRESETS)}")
+    res_keys = {k: overrides.pop(k) for k in list(overrides)
+                if k in CartesianResolution.__dataclass_fields__}
+    if res_keys:
+        p = replace(p, resolution=replace(p.resolution, **res_keys))
+    if overrides.get("points") is not None:
+        pts = overrides.pop("points")
+        pts = (int(pts),) if np.isscalar(pts) else tuple(int(x) for x in pts)
+        if any(x < 12 for x in pts):
+            raise ValueError(f"points = {pts}: each Cartesian grid needs at least 12 per axis")
+        p = replace(p, points=pts)
+    overrides.pop("points", None)
+    for k in list(overrides):
+        if k in CartesianPreset.__dataclass_fields__ and overrides[k] is not None:
+            p = replace(p, **{k: overrides.pop(k)})
+    if overrides:
+        raise ValueError(f"unknown solver option(s): {', '.join(overrides)}")
+    return p
+
+
+def start_state(scene, drv: Driving):
+    """Scale temperatures per axis (Maxwellian closure at the mean bath temperature, scaled by
+    T_k / mean T_k) and drifts F_i / (m_i beta_i) of the first solve."""
+    Tk = drv.axis_temperatures
+    iso = scene if np.all(Tk == scene.bath_temperature) else \
+        scene.with_field("bath.temperature", float(Tk.mean()))
+    cl = closure_temperatures(iso)
+    if not cl.converged or not np.all(np.isfinite(cl.temperature)):
+        raise ValueError(f"the Maxwellian closure found no steady state ({cl.message})")
+    theta = np.asarray(cl.temperature, float)[:, None] * (Tk / Tk.mean())[None, :]
+    drift = np.where(drv.friction[:, None] > 0, drv.accel / np.maximum(drv.friction, 1e-300)[:, None],
+                     0.0)
+    return theta, drift
+
+
+def solve(scene, preset="standard", progress=None, axis_temperatures=None, forces=None,
+          **overrides):
+    """Steady state of an anisotropic 2-D scene on Cartesian grids; returns the dataset
+    (method "grid", attribute representation = "cartesian").
+
+    ``axis_temperatures`` (T_x, T_y) and ``forces`` (S x 2) override the scene's fields
+    (``scene.bath.axis_temperatures``, ``scene.species[i].force``); ``overrides``: ``points``,
+    ``tol``, ``c_max``, ``sizing_points``, ``quadrature_check`` or any field of
+    ``CartesianResolution``. ``progress``: callable(stage, step, residual) or None.
+    """
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _solve(scene, preset, progress, axis_temperatures, forces, overrides)
+
+
+def _solve(scene, preset, progress, axis_temperatures, forces, overrides):
+    t0 = time.perf_counter()
+    drv = driving(scene, axis_temperatures, forces)
+    p = _preset(preset, dict(overrides))
+    res = p.resolution
+    theta, drift = start_state(scene, drv)
+    calls = 0
+
+    def prog(stage):
+        return None if progress is None else (lambda k, r: progress(stage, k, r))
+
+    start = maxwellian_start(scene, theta, drift)
+    if p.sizing_points > 0:
+        sol = solve_on(scene, drv, theta, drift, p.sizing_points, p.c_max, res, start,
+                       max(p.tol, 1e-7), prog("sizing"))
+        calls += sol.result.operator_calls
+        theta = np.array([m["temperature_axis"] for m in sol.moments])
+        drift = np.array([m["drift"] for m in sol.moments])
+        if not np.all(np.isfinite(theta)) or np.any(theta <= 0):
+            raise ValueError("sizing pass failed: " + sol.result.message)
+        start = transfer_start(sol)
+    sols = []
+    for N in p.points:
+        s = solve_on(scene, drv, theta, drift, N, p.c_max, res, start, p.tol, prog(f"N={N}"))
+        calls += s.result.operator_calls
+        sols.append(s)
+        start = transfer_start(s)
+    scal = [_scalars(scene, s) for s in sols]
+    if len(sols) >= 2:
+        r4 = (p.points[-1] / p.points[-2]) ** 4
+        best = {k: scal[-1][k] + (scal[-1][k] - scal[-2][k]) / (r4 - 1.0) for k in scal[-1]}
+        grid_err = {k: np.abs(scal[-1][k] - scal[-2][k]) for k in best}
+    else:
+        best = scal[-1]
+        grid_err = {k: np.full_like(np.asarray(v, float), np.nan) for k, v in best.items()}
+    if p.quadrature_check:
+        base = sols[0]
+        sq = solve_on(scene, drv, theta, drift, p.points[0], p.c_max, refined(res),
+                      transfer_start(base), p.tol, max_newton=1)
+        calls += sq.result.operator_calls
+        sq_scal = _scalars(scene, sq)
+        quad_err = {k: np.abs(sq_scal[k] - scal[0][k]) for k in best}
+    else:
+        quad_err = {k: np.zeros_like(np.asarray(v, float)) for k, v in best.items()}
+    err = {k: np.sqrt(grid_err[k] ** 2 + quad_err[k] ** 2) for k in best}
+    fine = sols[-1]
+    mres, eres = balance_residuals(scene, drv, fine.grids, fine.u)
+    return _dataset(scene, drv, p, preset, sols, best, err, grid_err, quad_err, mres, eres, calls,
+                    time.perf_counter() - t0)
+
+
+def _dataset(scene, drv, p, preset, sols, best, err, grid_err, quad_err, mres, eres, calls, wall):
+    from .dataset import COMPONENT_EDGES, SPEED_EDGES
+
+    fine = sols[-1]
+    converged = all(s.result.converged for s in sols)
+    msgs = [s.result.message for s in sols if not s.result.converged]
+    status = STATUS_OK if converged else STATUS_NOT_CONVERGED
+    depth = max(CartesianGrid.cap(ui) - 1.0 - ui.max() for ui in fine.u)
+    if depth > np.log(1e-14):
+        status = STATUS_NOT_CONVERGED
+        msgs.append(f"the grid edge holds f/f_max = {np.exp(depth):.1e} > 1e-14: increase c_max")
+    worst = float(np.max(np.abs(eres)))
+    if not np.isfinite(worst) or worst > 1e-2:
+        status = STATUS_NOT_CONVERGED
+        msgs.append(f"residual of the exact moment identities {worst:.1e} exceeds 1e-2")
+    if not np.all(np.isfinite(best["temperature"])):
+        status = STATUS_FAILED
+        msgs.append("non-finite temperature")
+    ds = new_dataset(scene, "grid")
+    add_reduced_speed_coords(ds)
+    ds.coords["axis"] = ("axis", ["x", "y"])
+    ds["axis"].attrs = {"long_name": "velocity axis", "units": "1"}
+    ax_attrs = {"temperature_axis": dict(long_name="partial temperature per axis "
+                                                   "T_i,k = m_i <(v_k - u_i,k)^2>",
+                                         units="1", reference="bath temperature T_b"),
+                "drift_velocity": dict(long_name="drift velocity u_i,k = <v_k>", units="1",
+                                       reference="sqrt(T_b / reference mass)")}
+    for k, v in best.items():
+        dims = {0: (), 1: ("species",), 2: ("species", "axis")}[np.ndim(v)]
+        set_var(ds, k, dims, v, **ax_attrs.get(k, {}))
+        set_var(ds, k + "_error", dims, err[k], comment="sqrt(grid^2 + quadrature^2): grid = "
+                "change between the two grids, quadrature = change under refined quadrature",
+                **{a: b for a, b in ax_attrs.get(k, {}).items() if a != "long_name"})
+    F = drv.force
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mob = np.where(F != 0, best["drift_velocity"] / np.where(F != 0, F, 1.0), np.nan)
+        mob_err = np.where(F != 0, err["drift_velocity"] / np.abs(np.where(F != 0, F, 1.0)),
+                           np.nan)
+    set_var(ds, "force", ("species", "axis"), F, long_name="constant force F_i,k", units="1")
+    set_var(ds, "mobility", ("species", "axis"), mob,
+            long_name="mobility u_i,k / F_i,k (NaN without force on that axis)", units="1")
+    set_var(ds, "mobility_error", ("species", "axis"), mob_err)
+    set_var(ds, "bath_axis_temperature", ("axis",), drv.axis_temperatures,
+            long_name="bath temperature per axis T_k", units="1",
+            reference="bath temperature T_b")
+    set_var(ds, "momentum_residual", ("species", "axis"), mres,
+            long_name="relative residual of the exact momentum balance (weak form)")
+    set_var(ds, "energy_residual_axis", ("species", "axis"), eres,
+            long_name="relative residual of the exact per-axis energy balance (weak form)")
+    set_var(ds, "energy_residual", ("species",), np.abs(eres).max(1))
+    mass_res = [(g.weight * np.exp(ui).sum() - n) / n
+                for g, ui, n in zip(fine.grids, fine.u, scene.densities)]
+    set_var(ds, "mass_residual", "species", mass_res)
+    pdfs = [component_pdfs(g, ui, m, mo, COMPONENT_EDGES)
+            for g, ui, m, mo in zip(fine.grids, fine.u, scene.masses, fine.moments)]
+    set_var(ds, "marginal_pdf", ("species", "axis", "w_bin"),
+            [[px, py] for px, py, _ in pdfs],
+            long_name="pdf of one velocity component (v_k - u_k) / sqrt(T_i,k / m_i)")
+    set_var(ds, "component_pdf", ("species", "w_bin"), [0.5 * (px + py) for px, py, _ in pdfs],
+            comment="mean of the two axis marginals, each scaled by its own axis temperature")
+    set_var(ds, "speed_pdf", ("species", "c_bin"),
+            [speed_pdf(g, ui, m, mo, SPEED_EDGES)
+             for g, ui, m, mo in zip(fine.grids, fine.u, scene.masses, fine.moments)])
+    N = fine.grids[0].points
+    ds.coords["node_x"] = ("node_x", np.arange(N))
+    ds.coords["node_y"] = ("node_y", np.arange(N))
+    ds.coords["v_x"] = (("species", "node_x"), np.array([g.axes[0] for g in fine.grids]))
+    ds.coords["v_y"] = (("species", "node_y"), np.array([g.axes[1] for g in fine.grids]))
+    for c in ("v_x", "v_y"):
+        ds[c].attrs = {"long_name": f"velocity {c} of the grid node", "units": "1",
+                       "reference": "sqrt(T_b / reference mass)"}
+    set_var(ds, "f2d", ("species", "node_x", "node_y"),
+            [np.exp(ui) / n for ui, n in zip(fine.u, scene.densities)],
+            long_name="velocity distribution f_i(v_x, v_y) / n_i at the grid nodes", units="1")
+    set_var(ds, "iterations", (), calls, long_name="collision-operator evaluations", units="1")
+    set_var(ds, "wall_time", (), wall)
+    set_status(ds, status, "; ".join(msgs) if msgs else fine.result.message)
+    ds.attrs.update({
+        "representation": "cartesian",
+        "preset": preset if isinstance(preset, str) else "custom",
+        "solver_settings": json.dumps({"points": list(p.points), "sizing_points": p.sizing_points,
+                                       "tol": p.tol, "c_max": p.c_max,
+                                       "resolution": asdict(p.resolution)}),
+        "newton_steps": json.dumps([s.result.newton_steps for s in sols]),
+        "linear_iterations": json.dumps([s.result.linear_iterations for s in sols]),
+        "error_budget": json.dumps({k: {"grid": np.asarray(grid_err[k]).tolist(),
+                                        "quadrature": np.asarray(quad_err[k]).tolist()}
+                                    for k in best}),
+        "tail_depth": float(np.exp(depth)),
+    })
+    return ds
