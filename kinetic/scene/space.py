@@ -16,7 +16,7 @@ from ..errors import SceneError
 from .checks import check_keys, check_number, field_error, get_number
 
 __all__ = ["Wall", "Space", "CollisionRule", "parse_space", "parse_collision_rule",
-           "space_to_dict", "rule_to_dict", "SPACE_KEYS", "WALL_KEYS", "RULE_KEYS",
+           "space_to_dict", "rule_to_dict", "check_walls_bath", "SPACE_KEYS", "WALL_KEYS", "RULE_KEYS",
            "BOUNDARIES", "WALL_KINDS", "RULES"]
 
 SPACE_KEYS = ("box", "boundaries", "gravity", "bottom_wall", "top_wall")
@@ -91,15 +91,27 @@ def parse_collision_rule(coll: Mapping) -> CollisionRule:
     return CollisionRule(rule, tau, radius)
 
 
+#: keys each wall kind reads (any other key of WALL_KEYS is an error for that kind)
+_WALL_KIND_KEYS = {"thermal": ("kind", "temperature", "mass_aware"),
+                   "harmonic": ("kind", "amplitude", "frequency", "restitution"),
+                   "elastic": ("kind",)}
+
+
 def _wall(raw, where: str) -> Wall:
+    """One wall table: the kind's own keys only, each in its range (thermal: T_w > 0;
+    harmonic: A >= 0, omega > 0, alpha_w in (0, 1])."""
     check_keys(raw, WALL_KEYS, where)
     kind = raw.get("kind")
     if kind not in WALL_KINDS:
         raise field_error(f"{where}.kind", kind, f"allowed values: {', '.join(WALL_KINDS)}")
-    mass_aware = raw.get("mass_aware", True)
-    if not isinstance(mass_aware, bool):
-        raise field_error(f"{where}.mass_aware", mass_aware, "must be true or false")
+    for k in raw:
+        if k not in _WALL_KIND_KEYS[kind]:
+            raise field_error(f"{where}.{k}", raw[k], f"not used by a {kind} wall (its keys: "
+                              f"{', '.join(_WALL_KIND_KEYS[kind])})")
     if kind == "thermal":
+        mass_aware = raw.get("mass_aware", True)
+        if not isinstance(mass_aware, bool):
+            raise field_error(f"{where}.mass_aware", mass_aware, "must be true or false")
         t = get_number(raw, "temperature", f"{where}.temperature", lo=0.0)
         return Wall(kind, temperature=t, mass_aware=mass_aware)
     if kind == "harmonic":
@@ -109,6 +121,29 @@ def _wall(raw, where: str) -> Wall:
                        default=1.0, required=False)
         return Wall(kind, amplitude=a, frequency=w, restitution=r)
     return Wall(kind)
+
+
+def _check_walls(box, walls) -> None:
+    """Cross-checks of a walled last axis: the top wall is elastic (the only top wall the
+    walled-box DSMC implements) and a harmonic bottom wall, which moves in [0, 2 A], stays
+    below the top wall."""
+    top = walls["top_wall"]
+    if top.kind != "elastic":
+        raise field_error("space.top_wall.kind", top.kind, "allowed values: elastic (only the "
+                          "bottom wall may be thermal or vibrate)")
+    bottom = walls["bottom_wall"]
+    if bottom.kind == "harmonic" and not 2.0 * bottom.amplitude < box[-1]:
+        raise field_error("space.bottom_wall.amplitude", bottom.amplitude,
+                          f"the wall moves in [0, 2 A]; need 2 A < box[-1] = {box[-1]:g}")
+
+
+def check_walls_bath(space: "Space | None", recipe: str) -> None:
+    """A walled box is driven by its bottom wall only: the walled-box DSMC has no bath (its
+    flight is the gravity parabola), so any recipe other than 'none' is refused."""
+    if space is None or space.boundaries[-1] != "walls" or recipe == "none":
+        return
+    raise field_error("bath.recipe", recipe, "a box with walls is driven by its bottom wall; "
+                      "allowed value with [space] walls: 'none'")
 
 
 def parse_space(raw, dim: int) -> Space | None:
@@ -143,8 +178,8 @@ def parse_space(raw, dim: int) -> Space | None:
                               else raw[key], "walls need boundaries = [..., 'walls']")
         if walled:
             walls[key] = _wall(raw.get(key, {"kind": "elastic"}), f"space.{key}")
-    if walled and walls["top_wall"].kind == "harmonic":
-        raise field_error("space.top_wall.kind", "harmonic", "only the bottom wall may vibrate")
+    if walled:
+        _check_walls(box, walls)
     return Space(box, bnd, gravity, walls.get("bottom_wall"), walls.get("top_wall"))
 
 
