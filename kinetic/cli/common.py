@@ -7,7 +7,6 @@ Exit statuses: 0 ok; 1 finished but not converged, failed its own checks, or int
 from __future__ import annotations
 
 import argparse
-import os
 from pathlib import Path
 
 __all__ = ["UserError", "EXIT_OK", "EXIT_NOT_CONVERGED", "EXIT_BAD_INPUT", "EXIT_HELP",
@@ -53,25 +52,14 @@ def progress_enabled(args) -> bool:
     return not getattr(args, "no_progress", False) and sys.stderr.isatty()
 
 
-def check_output(path, suffixes=(".nc",), what: str = "-o/--output") -> Path | None:
-    """Check an output path before any work: writable folder, not a folder itself, parent
-    not a file, a known suffix.  Returns the path (None when not given)."""
+def check_output(path, what: str = "-o/--output") -> Path | None:
+    """Check an output path before any work (:func:`kinetic.output_policy.check_output_path`:
+    writable folder, not a folder itself, parent not a file, ``.nc``).  Returns the path (None
+    when not given); a bad path is a :class:`UserError`."""
     if path is None:
         return None
-    p = Path(path)
-    if p.suffix.lower() not in suffixes:
-        raise UserError(f"{what} = {str(path)!r}: the file name must end in "
-                        f"{' or '.join(suffixes)} (netCDF output)")
-    if p.is_dir():
-        raise UserError(f"{what} = {str(path)!r}: is a folder; give a file name")
-    parent = p.parent if str(p.parent) else Path(".")
-    probe = parent
-    while not probe.exists() and probe != probe.parent:
-        probe = probe.parent
-    if probe.exists() and not probe.is_dir():
-        raise UserError(f"{what} = {str(path)!r}: {str(probe)!r} is a file, not a folder")
-    if not os.access(probe, os.W_OK | os.X_OK):
-        raise UserError(f"{what} = {str(path)!r}: folder {str(probe)!r} is not writable")
-    if p.exists() and not os.access(p, os.W_OK):
-        raise UserError(f"{what} = {str(path)!r}: the file exists and is not writable")
-    return p
+    from ..output_policy import OutputPathError, check_output_path
+    try:
+        return check_output_path(path, what)
+    except OutputPathError as exc:
+        raise UserError(str(exc)) from None

@@ -19,32 +19,34 @@ def add_arguments(p) -> None:
     p.add_argument("--overwrite", action="store_true",
                    help="write a result with status 1 over an existing output file (otherwise "
                         "it goes to <stem>.status1.nc beside it)")
+    p.add_argument("--allow-large", action="store_true",
+                   help="run even when the estimated memory or time exceeds the limits")
 
 
 def main(args) -> int:
     from ..api import solve
-    from ..dataset import write_dataset
     from ..errors import SolverError
-    from ..report import grid_report
     from .common import scene_from_args
 
     out = check_output(args.output)
     scene = scene_from_args(args)
     show = progress_enabled(args)
     try:
-        ds = solve(scene, method="grid", preset=args.preset, points=args.points, progress=show)
-    except SolverError as exc:
+        ds = solve(scene, method="grid", preset=args.preset, points=args.points, progress=show,
+                   allow_large=args.allow_large)
+    except (SolverError, ValueError) as exc:
         raise UserError(str(exc)) from None
     if show:
         sys.stderr.write("\n")
+    from ..dataset import write_dataset
+    from ..report import grid_report
     print(grid_report(ds, scene))
     status = int(ds["status"])
     if out is not None:
-        target = out
-        if status != 0 and out.exists() and not args.overwrite:
-            target = out.with_name(out.stem + ".status1.nc")
-            print(f"note: status {status}: {out} exists and is kept; the result goes to "
-                  f"{target} (use --overwrite to replace)", file=sys.stderr)
+        from ..output_policy import place_result
+        target, note = place_result(out, status, args.overwrite)
+        if note:
+            print(f"note: {note}", file=sys.stderr)
         write_dataset(ds, target)
         print(f"wrote {target}")
     return EXIT_OK if status == 0 else EXIT_NOT_CONVERGED

@@ -1,4 +1,2 @@
-"""Velocity grids of the kinetic solver."""
-from .radial import RadialGrid
-
-__all__ = ["RadialGrid"]
+"""Velocity grids of the kinetic solver: radial grids (``radial``), accuracy presets (``presets``),
+Cartesian grids for anisotropic states (``cartesian``)."""

@@ -14,7 +14,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..errors import SolverError
-from ..operators.collision import Resolution
+from ..operators.resolution import Resolution
 
 __all__ = ["Preset", "PRESETS", "refined", "resolve_preset", "scene_options", "MIN_POINTS",
            "DEFAULT_LATTICE_SEED"]

@@ -7,7 +7,8 @@ two grids; error budget (:mod:`.grid_budget`): Richardson extrapolation, quadrat
 lattice randomisations; diagnostics of the finest grid and the dataset (:mod:`.grid_output`).
 Options: ``points`` (int or tuple), ``tol``, ``tail_depth``, ``randomisations``, ``c_max``
 (reduced speed of every grid's end; default sized from the solution), ``max_iterations``,
-``lattice_seed`` (of the lattice randomisation), or any field of
+``lattice_seed`` (of the lattice randomisation), ``start`` (grids, u) in place of the sizing
+pass (continuation, e.g. a sweep neighbour's solution rescaled), or any field of
 :class:`kinetic.operators.collision.Resolution`.  docs/numerics.md, "grid solver".
 """
 from __future__ import annotations
@@ -45,6 +46,7 @@ def _solve(scene, preset, progress, **options):
     t_start = time.perf_counter()
     check_scene(scene)
     c_max_fixed = options.pop("c_max", None)
+    start = options.pop("start", None)
     p = resolve_preset(preset, options)
     closure = closure_temperatures(scene)
     if not closure.converged or not np.all(np.isfinite(closure.temperature)):
@@ -52,7 +54,8 @@ def _solve(scene, preset, progress, **options):
                           "the grid solver starts from it")
     pipe = Pipeline(scene, p, progress)
     pipe.plan = make_plan(scene)
-    sols, theta, c_max = pipe.run(np.asarray(closure.temperature, float), c_max_fixed)
+    sols, theta, c_max = pipe.run(np.asarray(closure.temperature, float), c_max_fixed,
+                                   start)
     budget = error_budget(pipe, sols, theta, c_max)
     fine = sols[-1]
     coll = dg.collisional_moments(scene, fine.grids, fine.u, p.resolution)

@@ -160,12 +160,25 @@ class Pipeline:
             c_max = np.where(short, np.minimum(40.0, np.maximum(1.05 * need, 1.25 * c_max)), c_max)
         return sols, c_max
 
-    def run(self, theta, c_max_fixed=None):
-        """Sizing pass and final solves from the closure temperatures ``theta``."""
+    def from_start(self, start):
+        """A given start ``(grids, u)`` (e.g. a neighbouring sweep point's solution, rescaled)
+        in place of the sizing pass: its temperatures become the scale temperatures."""
+        grids, u = start
+        u = [np.asarray(ui, float) + np.log(n / (g.weights @ np.exp(ui)))
+             for g, ui, n in zip(grids, u, self.scene.densities)]
+        mom = [dg.moments(g, ui, m) for g, ui, m in zip(grids, u, self.scene.masses)]
+        theta = np.array([m.temperature for m in mom])
+        if not np.all(np.isfinite(theta) & (theta > 0)):
+            raise SolverError("start solution: non-finite or non-positive temperatures")
+        return GridSolution(list(grids), u, None, mom, {}), theta
+
+    def run(self, theta, c_max_fixed=None, start=None):
+        """Sizing pass (or the given ``start``) and final solves from the closure
+        temperatures ``theta``."""
         scene, p = self.scene, self.p
         S = scene.n_species
         c0 = np.full(S, float(c_max_fixed) if c_max_fixed else 12.0)
-        sol, theta = self.sizing(theta, c0)
+        sol, theta = self.sizing(theta, c0) if start is None else self.from_start(start)
         if c_max_fixed:
             c_max = np.full(S, float(c_max_fixed))
         else:

@@ -5,15 +5,41 @@ from __future__ import annotations
 __all__ = ["run"]
 
 
-def run(scene, preset=None, points=None, progress=None, **options):
+#: memory and time of one solve grow like N^3 per species pair (N grid points: the quadrature
+#: tables have ~N partner nodes per node and pair); fitted to the peak resident memory and the
+#: time per operator evaluation of paper_default on single grids of 48, 200 and 400 points
+#: (+92 MB and 1.5 s per evaluation at N = 400 on a 2-core machine), rounded up
+BYTES_PER_POINT3_PAIR = 0.5
+BYTES_PER_POINT2_PAIR = 200.0
+SECONDS_PER_POINT3_PAIR = 6e-9
+EVALUATIONS = 40
+
+
+def resources(scene, points) -> tuple[float, float]:
+    """Estimated peak memory (bytes) and run time (s) of a grid solve on ``points`` grids."""
+    n = float(max(points))
+    pairs = scene.n_species ** 2
+    nbytes = pairs * (BYTES_PER_POINT3_PAIR * n ** 3 + BYTES_PER_POINT2_PAIR * n ** 2)
+    seconds = EVALUATIONS * len(points) * SECONDS_PER_POINT3_PAIR * pairs * n ** 3
+    return nbytes, seconds
+
+
+def run(scene, preset=None, points=None, progress=None, allow_large=False, **options):
     """Grid steady state of ``scene`` (see :func:`kinetic.methods.grid.solve` for options).
 
     progress: None or False (none), True (Newton steps on stderr) or callable(stage, step,
-    residual)."""
+    residual).  The memory and time the grid sizes imply are checked first
+    (:func:`kinetic.limits.check`; ``allow_large`` lifts the time limit)."""
     from ..grid.presets import scene_options
     from .grid import solve
 
     preset, over = scene_options(scene, preset, points, **options)
+    from ..grid.presets import resolve_preset
+    from ..limits import check
+    pts = resolve_preset(preset, {k: v for k, v in over.items() if k != "c_max"}).points
+    nbytes, seconds = resources(scene, pts)
+    check(nbytes, seconds, f"grid solve on grids of {' and '.join(map(str, pts))} points per "
+          "species", allow=allow_large)
     if progress is True:
         from ..progress import newton_printer
         progress = newton_printer()

@@ -19,23 +19,13 @@ kept as a diagnostic: |rho - 1| is the gain quadrature's mass error.
 Only the pairs a scene has are built: one species -> no cross term. The operator returns the
 Jacobian with respect to u = log f, which the Newton phase of the steady solver uses.
 """
-from dataclasses import dataclass
-
 import numpy as np
 
 from ..kernels.collision import gain_pair, interp_log, stencil_matrix
 from .quadrature import AngleRule, ImpactRule, PartnerRule
+from .resolution import Resolution
 
-
-@dataclass(frozen=True)
-class Resolution:
-    """Quadrature sizes of the collision integral."""
-
-    partner: int = 4        # partner-speed Gauss-Legendre points per panel of one thermal speed
-    partner_range: float = 7.0   # partner speeds up to this many thermal speeds
-    angles: int = 24        # relative-angle points (periodised shifted lattice in theta)
-    impact: int = 4         # Gauss-Legendre points per impact piece (2 pieces, 2 sides in 2D)
-    azimuths: int = 8       # impact azimuths (3D only)
+__all__ = ["CollisionOperator", "Resolution", "pair_extra_points"]
 
 
 def _stencil_matrix(u: np.ndarray, h: float, speeds: np.ndarray) -> np.ndarray:
