@@ -358,10 +358,11 @@ def closure_dataset(scene: Scene):
     D.set_var(ds, "a3", ("species",), np.zeros(S), comment="0 by construction (Maxwellian closure)")
     D.set_var(ds, "cooling_rate", ("species",), res.cooling_rate)
     D.set_var(ds, "energy_residual", ("species",), res.residual)
-    D.set_var(ds, "iterations", (), res.iterations)
+    D.set_var(ds, "iterations", (), res.iterations, long_name="Newton iterations of the closure "
+              "(the grid solver's variable of this name counts collision-operator evaluations)")
     D.set_var(ds, "wall_time", (), wall)
     D.set_status(ds, D.STATUS_OK if res.converged else D.STATUS_NOT_CONVERGED, res.message)
-    ds.attrs["equation"] = "PHYSICS.md section 6 (Garzo & Dufty 1999), Maxwellian closure"
+    ds.attrs["equation"] = "docs/physics.md, \"closure\" (Garzo & Dufty 1999), Maxwellian closure"
     return ds
 
 

@@ -31,7 +31,7 @@ import numpy as np
 import xarray as xr
 
 from .api import solve_or_fail
-from .methods import METHODS, names
+from .methods import METHODS, applicable
 
 __all__ = ["COMMON", "compare", "stack_methods", "format_table", "uncertainty"]
 
@@ -148,14 +148,15 @@ def compare(scene, methods=None, preset: str | None = None, particles: int | Non
             time: float | None = None, seed: int | None = None, progress=None) -> xr.Dataset:
     """Run ``methods`` on ``scene`` and combine them (:func:`stack_methods`).
 
-    methods: registered method names (None: the default compare set of the registry);
+    methods: registered method names (None: the methods of the default compare set that treat
+    the scene);
     preset: grid accuracy preset; particles, time (reduced units), seed: DSMC settings (None:
     the scene's ``[grid]``/``[dsmc]`` tables or the defaults); each method gets the options it
     accepts.  progress: callable(method) or None,
     called before each method starts.  A method that fails has status 2 and its message.
     """
     results = {}
-    for m in (names(compare_only=True) if methods is None else methods):
+    for m in (applicable(scene, compare_only=True) if methods is None else methods):
         if progress is not None:
             progress(m)
         results[m] = solve_or_fail(scene, m, preset=preset, seed=seed, particles=particles,

@@ -37,6 +37,10 @@ class Preset:
     tail_depth: float = 1e-22
     quadrature_check: bool = True  # estimate the quadrature error with a refined rule
     residual_limit: float = 1e-2   # largest accepted |residual| of the exact moment identities
+    # error model (kinetic.methods.grid_budget.combine; calibrated, docs/numerics.md "error model")
+    error_safety: float = 1.0          # bar >= error_safety * sqrt(grid^2 + quadrature^2)
+    residual_weight: float = 1.0       # bar >= residual_weight * identity residual (in X)
+    unchecked_quadrature: float = 0.0  # no quadrature check: quadrature part = this * grid part
     max_iterations: int = 80       # Newton steps of the pseudo-transient fallback
     lattice_seed: int = DEFAULT_LATTICE_SEED
 

@@ -8,9 +8,14 @@ runs, so the registry is cheap to import.
 from __future__ import annotations
 
 import importlib
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
-__all__ = ["Method", "METHODS", "register", "get", "names"]
+__all__ = ["Method", "METHODS", "register", "get", "names", "applicable"]
+
+
+def _anything(scene) -> str | None:
+    return None
 
 
 @dataclass(frozen=True)
@@ -21,7 +26,8 @@ class Method:
     options: the option names the runner accepts; uncertainty: the variable suffixes combined
     in quadrature into the one-sigma uncertainty of a quantity (empty: no error estimate);
     uncertainty_text: what that uncertainty is, in words; style: matplotlib line style and the
-    legend label; compare: part of the default ``kinetic compare`` set.
+    legend label; compare: part of the default ``kinetic compare`` set; applies: cheap check
+    of a scene, None when the method treats it, else the reason it does not.
     """
 
     name: str
@@ -32,6 +38,7 @@ class Method:
     uncertainty_text: str = "none: no error estimate (nan)"
     style: dict = field(default_factory=dict)
     compare: bool = True
+    applies: Callable = _anything
 
     def runner(self):
         """The runner function (imported on first use)."""
@@ -75,10 +82,35 @@ def names(compare_only: bool = False) -> tuple[str, ...]:
     return tuple(n for n, m in METHODS.items() if m.compare or not compare_only)
 
 
+def applicable(scene, compare_only: bool = False) -> tuple[str, ...]:
+    """The registered methods that treat ``scene`` (``Method.applies``)."""
+    return tuple(n for n in names(compare_only) if METHODS[n].applies(scene) is None)
+
+
+def _homogeneous_driven(scene) -> str | None:
+    if scene.space is not None:
+        return "a spatial scene: particles only (dsmc)"
+    if scene.bath.recipe == "none":
+        return "no bath: the freely cooling state has no steady state of this kind"
+    return None
+
+
+def _closure_applies(scene) -> str | None:
+    if scene.anisotropic:
+        return "the closure is isotropic"
+    return _homogeneous_driven(scene)
+
+
+def _grid_applies(scene) -> str | None:
+    if scene.anisotropic:
+        return "anisotropic scene: the radial grids hold isotropic states only"
+    return _homogeneous_driven(scene)
+
+
 register(Method(
     "closure", "kinetic.closure:closure_dataset",
     "Maxwellian closure of the energy balance (milliseconds)",
-    style=dict(ls="--", marker=None, label="Maxwellian closure")))
+    style=dict(ls="--", marker=None, label="Maxwellian closure"), applies=_closure_applies))
 register(Method(
     "grid", "kinetic.methods.grid_run:run",
     "deterministic kinetic solver on radial velocity grids",
@@ -88,7 +120,7 @@ register(Method(
     uncertainty_text="<name>_error, size of the Richardson correction between the two finest "
                      "grids (in quadrature with the lattice-randomisation spread <name>_stderr "
                      "if computed), taken as one standard error",
-    style=dict(ls="-", marker="o", ms=3, label="kinetic grid solver")))
+    style=dict(ls="-", marker="o", ms=3, label="kinetic grid solver"), applies=_grid_applies))
 register(Method(
     "dsmc", "kinetic.methods.dsmc_run:run",
     "direct simulation Monte Carlo (homogeneous or spatial)",

@@ -1,11 +1,28 @@
 """Error budget of the grid solver: Richardson extrapolation over the preset's two grids, the
-quadrature check, and the spread over randomly shifted angular lattices.
+quadrature check, the residuals of the exact identities, and the spread over randomly shifted
+angular lattices.
 
-Every scalar X (T_i, a2, a3, T_1/T_2) gets ``X_error = sqrt(grid^2 + quadrature^2)``:
-grid = |X(N2) - X(N1)| (conservative for the extrapolated value, the error being fourth order in
-the grid step), quadrature = |X(res+) - X(res)| on the coarser grid, the refined solution taken
-one Newton step from the converged one (the perturbation is small, so one step gives it to
-second order).  docs/numerics.md, "error model".
+Every scalar X (T_i, a2, a3, T_1/T_2) gets (:func:`combine`)
+
+    X_error = max( s * sqrt(grid^2 + quadrature^2),  w * residual scale,  floor )
+
+- grid = |X(N2) - X(N1)|, the change between the preset's two grids (the error being fourth
+  order in the grid step, it bounds the extrapolated value's error where the grids are in the
+  asymptotic range);
+- quadrature = |X(res+) - X(res)| on the coarser grid, the refined solution taken one Newton step
+  from the converged one (the perturbation is small, so one step gives it to second order).
+  Presets without a quadrature check (``quick``) do not estimate it: it is replaced by
+  ``unchecked_quadrature * grid``, and the variable's attributes say so;
+- residual scale: the residuals of the exact steady-state identities (docs/physics.md, "exact
+  identities"), evaluated independently of the gain quadrature, translated into the quantity:
+  T_i |r_E,i| for T_i, (T_1/T_2) sqrt(r_E,1^2 + r_E,2^2) for the ratio, (1 + |a2_i|) |r_4,i| for
+  a2 and (1 + |a3_i|) |r_4,i| for a3 (the v^4 identity is the nearest one to a2 and a3);
+- floor = 10 * tol * max(1, |X|): the Newton tolerance (values that are exact, as in elastic
+  mixtures, still get a bar above round-off).
+
+The factors s (``error_safety``), w (``residual_weight``) and ``unchecked_quadrature`` are
+per-preset (:mod:`kinetic.grid.presets`), calibrated against a refined reference on a suite of
+scenes (``tests/benchmarks/error_calibration.py``; docs/numerics.md, "error model").
 """
 from __future__ import annotations
 
@@ -16,7 +33,10 @@ import numpy as np
 from ..grid.presets import refined
 from .grid_pipeline import build
 
-__all__ = ["scalars", "Budget", "error_budget"]
+__all__ = ["scalars", "Budget", "error_budget", "combine", "NOT_ESTIMATED"]
+
+#: the quadrature part of a preset without a quadrature check, as stored in ``error_budget``
+NOT_ESTIMATED = "not estimated (preset without quadrature check)"
 
 
 def scalars(scene, sol) -> dict:
@@ -31,23 +51,65 @@ def scalars(scene, sol) -> dict:
 
 @dataclass
 class Budget:
-    """Extrapolated values, their errors, the parts of the errors, lattice spreads."""
+    """Extrapolated values, the grid and quadrature parts of their errors (quadrature None when
+    not estimated), lattice spreads.  The errors themselves need the identity residuals of the
+    final grid: :meth:`errors`."""
 
     best: dict
-    error: dict
-    parts: dict
+    grid: dict
+    quadrature: dict | None
     stderr: dict = field(default_factory=dict)
 
+    def errors(self, p, e_res, f4_res) -> tuple[dict, dict]:
+        """(``X_error`` per quantity, the parts as stored in the ``error_budget`` attribute)."""
+        return combine(p, self.best, self.grid, self.quadrature, e_res, f4_res)
 
-def _richardson(p, scal):
-    if len(scal) >= 2:
-        r4 = (p.points[-1] / p.points[-2]) ** 4
-        best = {k: scal[-1][k] + (scal[-1][k] - scal[-2][k]) / (r4 - 1.0) for k in scal[-1]}
-        grid_err = {k: np.abs(scal[-1][k] - scal[-2][k]) for k in best}
-    else:
-        best = scal[-1]
-        grid_err = {k: np.full_like(np.asarray(v, float), np.nan) for k, v in best.items()}
-    return best, grid_err
+
+def _residual_scale(k, value, e_res, f4_res):
+    """The identity residuals expressed in the quantity ``k`` (see the module docstring)."""
+    e, r4 = np.abs(np.asarray(e_res, float)), np.abs(np.asarray(f4_res, float))
+    v = np.asarray(value, float)
+    if k == "temperature":
+        return np.abs(v) * e
+    if k == "temperature_ratio":
+        return np.abs(v) * np.hypot(e[0], e[1])
+    return (1.0 + np.abs(v)) * r4
+
+
+def combine(p, best, grid, quad, e_res, f4_res) -> tuple[dict, dict]:
+    """Error bars of the values ``best`` from their grid parts, quadrature parts (dict, or None
+    when not estimated) and the identity residuals ``e_res``, ``f4_res`` per species, with the
+    factors of the preset ``p``.  Returns (errors, parts)."""
+    err, parts = {}, {}
+    for k, v in best.items():
+        g = np.abs(np.asarray(grid[k], float))
+        if quad is not None:
+            q = np.abs(np.asarray(quad[k], float))
+        else:
+            q = p.unchecked_quadrature * g
+        discr = p.error_safety * np.hypot(g, q)
+        res = p.residual_weight * _residual_scale(k, v, e_res, f4_res)
+        floor = 10.0 * p.tol * np.maximum(1.0, np.abs(np.asarray(v, float)))
+        # one grid only: no estimate of the discretisation error, so no bar (NaN)
+        err[k] = np.where(np.isnan(g), np.nan, np.fmax(np.fmax(discr, res), floor))
+        parts[k] = {"grid": g.tolist(),
+                    "quadrature": q.tolist() if quad is not None else NOT_ESTIMATED,
+                    "residual": np.asarray(res).tolist(),
+                    "error_safety": p.error_safety, "residual_weight": p.residual_weight}
+        if quad is None:
+            parts[k]["unchecked_quadrature"] = p.unchecked_quadrature
+    return err, parts
+
+
+def includes(p) -> str:
+    """One line saying what the ``*_error`` variables of preset ``p`` are made of."""
+    quad = ("quadrature = change under refined quadrature on the coarser grid" if
+            p.quadrature_check else
+            f"quadrature NOT estimated (no quadrature check in this preset): replaced by "
+            f"{p.unchecked_quadrature:g} x grid")
+    return (f"max({p.error_safety:g} x sqrt(grid^2 + quadrature^2), {p.residual_weight:g} x "
+            f"identity residual in this quantity, 10 x tol): grid = change between the two "
+            f"grids; {quad}; calibrated for >= 95 % coverage (docs/numerics.md, 'error model')")
 
 
 def error_budget(pipe, sols, theta, c_max) -> Budget:
@@ -55,19 +117,19 @@ def error_budget(pipe, sols, theta, c_max) -> Budget:
     scene, p = pipe.scene, pipe.p
     res = p.resolution
     scal = [scalars(scene, s) for s in sols]
-    best, grid_err = _richardson(p, scal)
+    if len(scal) >= 2:
+        r4 = (p.points[-1] / p.points[-2]) ** 4
+        best = {k: scal[-1][k] + (scal[-1][k] - scal[-2][k]) / (r4 - 1.0) for k in scal[-1]}
+        grid_err = {k: np.abs(scal[-1][k] - scal[-2][k]) for k in best}
+    else:
+        best = scal[-1]
+        grid_err = {k: np.full_like(np.asarray(v, float), np.nan) for k, v in best.items()}
     base = sols[0]
+    quad_err = None
     if p.quadrature_check:
         grids, op, fp = build(scene, theta, c_max, p.points[0], refined(res))
         sq_scal = scalars(scene, pipe.solve_on(grids, op, fp, base.u, p.tol, max_newton=1))
         quad_err = {k: np.abs(sq_scal[k] - scal[0][k]) for k in best}
-    else:
-        quad_err = {k: np.zeros_like(np.asarray(v, float)) for k, v in best.items()}
-    err = {k: np.sqrt(grid_err[k] ** 2 + quad_err[k] ** 2) for k in best}
-    parts = {k: {"grid": np.asarray(grid_err[k]).tolist(),
-                 "quadrature": (np.asarray(quad_err[k]).tolist() if p.quadrature_check
-                                else "not estimated (preset without quadrature check)")}
-             for k in best}
     stderr = {}
     if p.randomisations > 0:
         rng = np.random.default_rng(p.lattice_seed)
@@ -79,4 +141,4 @@ def error_budget(pipe, sols, theta, c_max) -> Budget:
         for k in best:
             arr = np.array([r[k] for r in reps])
             stderr[k] = arr.std(axis=0, ddof=1) / np.sqrt(len(arr))
-    return Budget(best, err, parts, stderr)
+    return Budget(best, grid_err, quad_err, stderr)

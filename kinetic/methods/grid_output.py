@@ -16,6 +16,7 @@ import numpy as np
 from .. import diagnostics as dg
 from ..dataset import (STATUS_FAILED, STATUS_NOT_CONVERGED, STATUS_OK, add_reduced_speed_coords,
                        new_dataset, set_status, set_var)
+from .grid_budget import includes
 from .grid_pipeline import depth_in_grid_units
 
 __all__ = ["status_of", "to_dataset"]
@@ -52,17 +53,22 @@ def status_of(pipe, sols, budget, c_max, e_res, f4_res, preset_name) -> tuple[in
     return status, ("; ".join(messages) if messages else fine.result.message)
 
 
-def _scalar_vars(ds, budget) -> None:
+def _scalar_vars(ds, budget, p, e_res, f4_res) -> dict:
+    """Values, their error bars (:func:`~.grid_budget.combine`) and lattice spreads; returns the
+    parts of the bars (the ``error_budget`` attribute)."""
+    errors, parts = budget.errors(p, e_res, f4_res)
+    what = includes(p)
     for k, v in budget.best.items():
         dims = ("species",) if np.ndim(v) else ()
         set_var(ds, k, dims, v)
-        set_var(ds, k + "_error", dims, budget.error[k],
-                comment="sqrt(grid^2 + quadrature^2): grid = change between the two grids "
-                        "(conservative for the extrapolated value), quadrature = change under "
-                        "refined quadrature on the coarser grid")
+        set_var(ds, k + "_error", dims, errors[k], comment=what,
+                quadrature_error=("estimated" if p.quadrature_check else
+                                  "not estimated: replaced by "
+                                  f"{p.unchecked_quadrature:g} x the grid part"))
         if k in budget.stderr:
             set_var(ds, k + "_stderr", dims, budget.stderr[k],
                     comment="spread over randomly shifted angular lattices")
+    return parts
 
 
 def _checks(ds, scene, fine, zeta, e_res, f4_res) -> None:
@@ -113,7 +119,7 @@ def to_dataset(pipe, sols, budget, theta, c_max, closure, preset_name, zeta, e_r
     status, msg = status_of(pipe, sols, budget, c_max, e_res, f4_res, preset_name)
     ds = new_dataset(scene, "grid")
     add_reduced_speed_coords(ds)
-    _scalar_vars(ds, budget)
+    parts = _scalar_vars(ds, budget, p, e_res, f4_res)
     _checks(ds, scene, fine, zeta, e_res, f4_res)
     _distribution(ds, scene, fine)
     set_var(ds, "c_max", "species", c_max, long_name="end of the radial grid in reduced speed "
@@ -133,7 +139,7 @@ def to_dataset(pipe, sols, budget, theta, c_max, closure, preset_name, zeta, e_r
                                        "c_max": c_max.tolist()}),
         "closure_temperature": json.dumps(np.asarray(closure.temperature).tolist()),
         "newton_steps": json.dumps([s.result.newton_steps for s in sols]),
-        "error_budget": json.dumps(budget.parts),
+        "error_budget": json.dumps(parts),
         "gain_mass_factor_max_deviation": float(max(abs(r - 1.0) for r in fine.op_rho.values())),
     })
     return ds

@@ -1,9 +1,12 @@
-"""Finite-volume Fokker-Planck operator of the heat bath on a radial grid.
+"""Fokker-Planck operator of the heat bath on a radial grid: point values (production) and a
+finite-volume matrix (positivity-preserving Picard steps).
 
     (FP f)(v) = beta div_v(v f) + D lap_v f = v^(1-d) d/dv [ v^(d-1) D M d/dv (f / M) ],
     M(v) = exp(-kappa v^2),  kappa = beta / (2 D)  (= m / 2 T_b for recipes 1 and 2),
 
-PHYSICS.md section 4. Finite volumes on the cells of ``RadialGrid`` with the exponentially
+docs/physics.md, "heat bath".  The residual and the Newton steps use the point values of
+:meth:`FokkerPlanck.evaluate` (fourth-order differences of u = ln f, below).  The matrix is finite
+volumes on the cells of ``RadialGrid`` with the exponentially
 fitted (Scharfetter-Gummel) face flux between nodes a and a+1,
 
     Phi_{a+1/2} = D (f_{a+1} - f_a exp(E_a - E_{a+1})) / int_{v_a}^{v_{a+1}} exp(E(v) - E_{a+1}) dv,
