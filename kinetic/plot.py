@@ -66,45 +66,78 @@ def _sel(da, method, many):
     return da.sel({"method": method}) if many and "method" in da.dims else da
 
 
-def _pdf_figure(ds, plt, what: str):
-    """Component (what="component") or speed pdfs, rescaled to unit variance, per species."""
-    species = [str(s) for s in ds["species"].values]
+def _method_label(m: str) -> str:
+    from .methods import METHODS
+    return METHODS[m].style.get("label", m) if m in METHODS else m
+
+
+def _reference_pdf(what: str, d: int, x):
+    """The Gaussian (component) or Maxwellian (speed) pdf at unit variance."""
+    if what == "component":
+        return np.exp(-x ** 2 / 2) / math.sqrt(2 * math.pi)
+    return 2 * (d / 2) ** (d / 2) / math.gamma(d / 2) * x ** (d - 1) * np.exp(-d * x ** 2 / 2)
+
+
+def _pdf_curves(ds, what, k):
+    """x, and per method (pdf, one-sigma error or None) of species k, at unit variance."""
     d = int(ds.attrs.get("dimension", 2))
-    methods = _methods(ds)
     many = "method" in ds.dims
     var = "component_pdf" if what == "component" else "speed_pdf"
-    fig, axes = plt.subplots(1, len(species), figsize=(4.6 * len(species), 4.0), squeeze=False)
+    counts = "component_counts" if what == "component" else "speed_counts"
+    s = 1.0 if what == "component" else math.sqrt(2.0 / d)
+    x = (ds["w_bin"].values if what == "component" else ds["c_bin"].values * s)
+    out = {}
+    for m in _methods(ds):
+        if var not in ds:
+            continue
+        y = np.asarray(_sel(ds[var], m, many).isel(species=k).values, float) / s
+        if not np.any(np.isfinite(y) & (y > 0)):
+            continue
+        err = None
+        if counts in ds:
+            n = np.asarray(_sel(ds[counts], m, many).isel(species=k).values, float)
+            if np.any(n > 0):
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    err = np.where(n > 0, y / np.sqrt(n), np.nan)
+        out[m] = (np.where(y > 0, y, np.nan), err)
+    return x, out
+
+
+def _pdf_figure(ds, plt, what: str):
+    """Component (what="component") or speed pdfs at unit variance per species, with Poisson
+    error bars on histograms and a lower panel of the ratio to the Gaussian / Maxwellian."""
+    species = [str(s) for s in ds["species"].values]
+    d = int(ds.attrs.get("dimension", 2))
+    fig, axes = plt.subplots(2, len(species), figsize=(4.6 * len(species), 5.2), squeeze=False,
+                             sharex="col", gridspec_kw={"height_ratios": [3, 1]})
+    ref_name = "Gaussian" if what == "component" else "Maxwellian"
     for k, sp in enumerate(species):
-        ax = axes[0, k]
-        if what == "component":
-            x = ds["w_bin"].values
-            xs = np.linspace(x.min(), x.max(), 400)
-            ax.semilogy(xs, np.exp(-xs ** 2 / 2) / math.sqrt(2 * math.pi), "k:", lw=1,
-                        label="Gaussian")
-            ax.set_xlabel(label(ds["w_bin"]))
-        else:
-            # c has <c^2> = d/2: x = c sqrt(2/d) has unit mean square
-            s = math.sqrt(2.0 / d)
-            x = ds["c_bin"].values * s
-            xs = np.linspace(0, x.max(), 400)
-            maxw = 2 * (d / 2) ** (d / 2) / math.gamma(d / 2) * xs ** (d - 1) * np.exp(-d * xs ** 2 / 2)
-            ax.semilogy(xs, maxw, "k:", lw=1, label="Maxwellian")
-            ax.set_xlabel("reduced speed c / sqrt(<c^2>) [1]")
-        for m in methods:
-            if var not in ds:
-                continue
-            y = np.asarray(_sel(ds[var], m, many).isel(species=k).values, float)
-            if not np.any(np.isfinite(y) & (y > 0)):
-                continue
-            if what != "component":
-                y = y / s
-            y = np.where(y > 0, y, np.nan)
+        ax, rax = axes[0, k], axes[1, k]
+        x, curves = _pdf_curves(ds, what, k)
+        xs = np.linspace(x.min() if what == "component" else 0.0, x.max(), 400)
+        ax.semilogy(xs, _reference_pdf(what, d, xs), "k:", lw=1, label=ref_name)
+        rax.axhline(1.0, color="k", ls=":", lw=1)
+        for m, (y, err) in curves.items():
             st = _style(m)
-            ax.semilogy(x, y, label=m, **st)
-        ax.set_ylim(bottom=1e-9 if what == "component" else 1e-9)
-        ax.set_title(f"species {sp}")
-        ax.set_ylabel((label(ds[var]) if var in ds else "pdf") + ", unit variance", fontsize=8)
-        ax.grid(alpha=0.3, which="both", lw=0.4)
+            ref = _reference_pdf(what, d, x)
+            if err is not None:
+                ax.errorbar(x, y, yerr=err, label=_method_label(m), capsize=0, elinewidth=0.6,
+                            **{kk: v for kk, v in st.items() if kk != "ls"}, ls="none")
+                rax.errorbar(x, y / ref, yerr=err / ref, capsize=0, elinewidth=0.6,
+                             **{kk: v for kk, v in st.items() if kk != "ls"}, ls="none")
+            else:
+                ax.semilogy(x, y, label=_method_label(m), **st)
+                rax.plot(x, y / ref, **st)
+        ax.set_yscale("log")
+        ax.set_ylim(bottom=1e-9)
+        ax.set_title(f"species {sp}", fontsize=9)
+        ax.set_ylabel("pdf at unit variance [1]")
+        rax.set_ylabel(f"ratio to {ref_name}", fontsize=8)
+        rax.set_yscale("log")
+        rax.set_xlabel("v_x / sqrt(<v_x^2>) [1]" if what == "component"
+                       else "c / sqrt(<c^2>) [1]")
+        for a in (ax, rax):
+            a.grid(alpha=0.3, which="both", lw=0.4)
         ax.legend(fontsize=8)
     fig.suptitle(_title(ds), fontsize=9)
     fig.tight_layout()
@@ -112,7 +145,8 @@ def _pdf_figure(ds, plt, what: str):
 
 
 def _title(ds) -> str:
-    return (f"{ds.attrs.get('scene_name', '')}: {ds.attrs.get('method', '')}, "
+    methods = ", ".join(_method_label(m) for m in _methods(ds))
+    return (f"scene {ds.attrs.get('scene_name', '')}: {methods}; "
             f"d = {ds.attrs.get('dimension', '?')}, bath recipe {ds.attrs.get('bath_recipe', '?')}")
 
 
