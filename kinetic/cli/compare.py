@@ -31,9 +31,6 @@ def add_arguments(p) -> None:
 
 def main(args) -> int:
     """``kinetic compare SCENE [-o OUT.nc]``: print the table, optionally write the dataset."""
-    from ..compare import compare, format_table
-    from ..dataset import write_dataset
-
     out = check_output(args.output)
     scene = scene_from_args(args)
     methods = names(compare_only=True) if args.methods is None else \
@@ -49,6 +46,8 @@ def main(args) -> int:
     if preset not in PRESETS:
         raise UserError(f"grid.preset = {preset!r}: allowed are {', '.join(PRESETS)}")
     quiet = not progress_enabled(args)
+    from ..compare import compare, format_table
+    from ..dataset import write_dataset
 
     def progress(m):
         if not quiet:

@@ -3,8 +3,10 @@ distribution on the grid, tails, pdfs and the self-checks of the finest grid.
 
 Status: 0 when every solve converged, the grids reach the tail depth and the exact moment
 identities of a steady state (docs/physics.md, "exact identities") hold to the preset's
-``residual_limit``; 1 otherwise (the message says why and what to do); 2 when a temperature is
-not finite.
+``residual_limit`` (the residual its accuracy allows: 1e-2 for quick and draft, 1e-3 for
+standard, 1e-4 for fine); 1 otherwise (the message says why and what to do); 2 when a
+temperature is not finite.  The residuals also set a floor under the a2, a3 and temperature
+error bars (:func:`~.grid_budget.combine`), so a result with status 1 still carries honest bars.
 """
 from __future__ import annotations
 
@@ -42,11 +44,12 @@ def status_of(pipe, sols, budget, c_max, e_res, f4_res, preset_name) -> tuple[in
     if not np.isfinite(worst) or worst > p.residual_limit:
         status = STATUS_NOT_CONVERGED
         nxt = _NEXT.get(preset_name)
+        where = f"preset {preset_name!r}" if preset_name else "these settings"
+        todo = (f"the discretisation is too coarse for this scene; use {nxt!r}" if nxt else
+                "use a finer grid and quadrature")
         messages.append(f"residual of the exact steady-state moment identities {worst:.1e} "
-                        f"exceeds {p.residual_limit:g}: the discretisation is too coarse for this "
-                        f"scene; use {nxt!r}" if nxt else
-                        f"residual of the exact steady-state moment identities {worst:.1e} "
-                        f"exceeds {p.residual_limit:g}: use a finer grid and quadrature")
+                        f"exceeds {p.residual_limit:g}, what the accuracy of {where} allows "
+                        f"(the a2, a3 and T error bars include it): {todo}")
     if not all(np.isfinite(budget.best["temperature"])):
         status = STATUS_FAILED
         messages.append("non-finite temperature")

@@ -31,7 +31,6 @@ def run(scene, preset=None, points=None, progress=None, allow_large=False, **opt
     residual).  The memory and time the grid sizes imply are checked first
     (:func:`kinetic.limits.check`; ``allow_large`` lifts the time limit)."""
     from ..grid.presets import scene_options
-    from .grid import solve
 
     preset, over = scene_options(scene, preset, points, **options)
     from ..grid.presets import resolve_preset
@@ -40,6 +39,7 @@ def run(scene, preset=None, points=None, progress=None, allow_large=False, **opt
     nbytes, seconds = resources(scene, pts)
     check(nbytes, seconds, f"grid solve on grids of {' and '.join(map(str, pts))} points per "
           "species", allow=allow_large)
+    from .grid import solve
     if progress is True:
         from ..progress import newton_printer
         progress = newton_printer()
