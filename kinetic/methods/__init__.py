@@ -115,7 +115,7 @@ register(Method(
     "grid", "kinetic.methods.grid_run:run",
     "deterministic kinetic solver on radial velocity grids",
     options=("preset", "points", "progress", "tol", "tail_depth", "c_max", "randomisations",
-             "max_iterations", "lattice_seed", "allow_large"),
+             "max_iterations", "lattice_seed", "allow_large", "start"),
     uncertainty=("_error", "_stderr"),
     uncertainty_text="<name>_error, size of the Richardson correction between the two finest "
                      "grids (in quadrature with the lattice-randomisation spread <name>_stderr "

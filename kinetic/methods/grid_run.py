@@ -35,7 +35,8 @@ def run(scene, preset=None, points=None, progress=None, allow_large=False, **opt
     preset, over = scene_options(scene, preset, points, **options)
     from ..grid.presets import resolve_preset
     from ..limits import check
-    pts = resolve_preset(preset, {k: v for k, v in over.items() if k != "c_max"}).points
+    pts = resolve_preset(preset, {k: v for k, v in over.items()
+                                  if k not in ("c_max", "start")}).points
     nbytes, seconds = resources(scene, pts)
     check(nbytes, seconds, f"grid solve on grids of {' and '.join(map(str, pts))} points per "
           "species", allow=allow_large)
