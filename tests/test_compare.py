@@ -110,7 +110,7 @@ def test_cli(tmp_path, capsys):
 
 @pytest.mark.slow
 def test_acceptance_grid_vs_dsmc_default_scene(scene):
-    """Done-when of issue 5: grid and DSMC within 3 combined standard errors on T_1/T_2 and a2
+    """Grid and DSMC within 3 combined standard errors on T_1/T_2 and a2
     of both species (standard preset, default DSMC run)."""
     ds = compare(scene)
     assert np.all(ds.status.values == 0), ds.attrs["message"]

@@ -100,7 +100,7 @@ def test_combine_residual_floor_and_single_grid():
     # the discretisation part wins when it is larger
     big = {k: np.full_like(np.asarray(v, float), 1.0) for k, v in best.items()}
     err, _ = combine(p, best, big, zero, e_res, f4_res)
-    np.testing.assert_allclose(err["a3"], p.error_safety)
+    np.testing.assert_allclose(err["a3"], np.hypot(p.grid_safety / 15.0, p.quadrature_safety))
     # one grid only: no estimate of the discretisation error, no bar
     nan = {k: np.full_like(np.asarray(v, float), np.nan) for k, v in best.items()}
     err, _ = combine(p, best, nan, zero, e_res, f4_res)

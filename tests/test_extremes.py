@@ -1,4 +1,4 @@
-"""Stability of the grid solver at the extremes of the parameter space (issue 6).
+"""Stability of the grid solver at the extremes of the parameter space.
 
 Fast part (CI): a seeded pairwise covering array over the *extreme* levels of every factor of
 ``tests/benchmarks/extremes.py`` (restitution 0.05 and 1, mass ratio 1 and 1000, x_1 = 1e-3 and
@@ -11,14 +11,13 @@ The whole matrix (all levels, pairwise + corners) is the script ``tests/benchmar
 Slow part (``-m slow``): a few extreme points against the DSMC.
 """
 import math
-import os
-import sys
 
 import numpy as np
 import pytest
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), "benchmarks"))
-import extremes as X  # noqa: E402
+from benchmarks import extremes as X
+
+pytestmark = pytest.mark.physics
 
 EXTREME_LEVELS = {f: ((v[0], v[-1]) if f != "recipe" else v) for f, v in X.FACTORS.items()}
 CI_POINTS = X.covering_array(EXTREME_LEVELS, 2, seed=6)

@@ -12,6 +12,8 @@ from dsmc_check.homogeneous import run as dsmc_run
 from kinetic.scene import load_scene
 from kinetic.methods.grid import solve
 
+pytestmark = pytest.mark.physics
+
 
 def _sigma(ds, name):
     for suffix in ("_stderr", "_error"):

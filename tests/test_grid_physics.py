@@ -5,7 +5,7 @@ Maxwellians inserted, exact steady-state identities at the standard preset, tail
 with white noise against van Noije-Ernst, identical species, three species, recipe 1 vs recipe 2
 trends. Slow (``pytest -m slow``): convergence standard -> fine, identities under refinement,
 tail exponent convergence, 3-D closure check, the alpha = 0.2 scene, three species at standard.
-Tolerances are the issue's criteria (issue 3), not fitted to one run.
+Tolerances are the accuracy goals of the solver, not fitted to one run.
 """
 import json
 
@@ -20,6 +20,8 @@ from kinetic.grid.radial import RadialGrid
 from kinetic.operators.collision import CollisionOperator, Resolution
 from kinetic.scene import Scene, load_scene
 from kinetic.methods.grid import solve
+
+pytestmark = pytest.mark.physics
 
 # a fixed quadrature (independent of the presets, which the lead tunes)
 QUAD = Resolution(partner=4, partner_range=7.0, angles=12, impact=6, azimuths=8)
@@ -245,7 +247,7 @@ def ladder(standard):
 
 @pytest.mark.slow
 def test_convergence_standard_vs_fine(ladder):
-    """Issue 3: T_1/T_2 within 1e-4 (relative) and a2 within 1e-4 (absolute) of the converged
+    """T_1/T_2 within 1e-4 (relative) and a2 within 1e-4 (absolute) of the converged
     limit; the fine preset stands in for the limit (its own error is far smaller)."""
     s, f = ladder["standard"], ladder["fine"]
     assert abs(float(s.temperature_ratio) / float(f.temperature_ratio) - 1) < 1e-4

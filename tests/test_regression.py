@@ -15,14 +15,12 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 from pathlib import Path
 
 import pytest
+from regression import record
 
 HERE = Path(__file__).resolve().parent / "regression"
-sys.path.insert(0, str(HERE))
-import record  # noqa: E402
 
 BASELINE = json.loads((HERE / "baseline.json").read_text())
 RTOL = 1e-12
