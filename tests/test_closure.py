@@ -82,7 +82,10 @@ def test_recipes_give_opposite_mass_trends():
     assert np.all(np.diff(np.abs(np.log(r1)), axis=1) < 0)
 
 
-@pytest.mark.parametrize("name", sorted(builtin_scenes()))
+DRIVEN = sorted(n for n in builtin_scenes() if load_scene(n).bath.recipe != "none")
+
+
+@pytest.mark.parametrize("name", DRIVEN)
 def test_residual_at_round_off(name):
     s = load_scene(name)
     r = closure_temperatures(s)

@@ -43,15 +43,32 @@ def _ci_param(p):
     return pytest.param(p, id=X.label(p), marks=[pytest.mark.slow] if slow else [])
 
 
+OUTCOMES: dict = {}
+#: fewest points of the fast covering design that must be solved (not refused); measured: all
+#: but the white-noise elastic corners, which have no steady state and are refused by design
+SOLVED_FRACTION_FLOOR = 0.75
+
+
 @pytest.mark.parametrize("point", [_ci_param(p) for p in CI_POINTS])
 def test_extreme_point(point):
     r = X.check_point(point, "draft", **X.TINY)
+    OUTCOMES[X.label(point)] = r["outcome"]
     assert r["outcome"] in ("ok", "refused"), r.get("reason")
     if r["outcome"] == "refused":
         # a refusal must say what was hit: a non-empty message with a field or a limit in it
         assert len(r["reason"]) > 20, r["reason"]
     else:
         assert np.isfinite(r["ratio"]) and r["mass_residual"] < X.MASS_BOUND
+
+
+def test_most_extreme_points_are_solved():
+    """A solver that stopped converging everywhere would pass every point as "refused": the
+    fraction of solved points of the fast design has a floor."""
+    fast = [p for p in CI_POINTS if not _ci_param(p).marks]
+    if len(OUTCOMES) < len(fast):
+        pytest.skip("needs the point tests of this module in the same run")
+    solved = sum(OUTCOMES[X.label(p)] == "ok" for p in fast)
+    assert solved >= SOLVED_FRACTION_FLOOR * len(fast), (solved, len(fast))
 
 
 def test_white_noise_elastic_is_refused_clearly():

@@ -2,6 +2,7 @@
 import copy
 import dataclasses
 import math
+import re
 
 import numpy as np
 import pytest
@@ -372,5 +373,8 @@ def test_fuzz_raw_text_files(tmp_path_factory, text):
     p.write_text(text, encoding="utf-8")
     try:
         load_scene(p)
-    except SceneError:
-        pass
+    except SceneError as exc:
+        msg = str(exc)
+        # one line that says what is wrong: not TOML, or the field, its value and the range
+        assert "\n" not in msg
+        assert re.match(r"^(scene file .*: not valid TOML|[\w\[\].]+( = .+)?: \S)", msg), msg
