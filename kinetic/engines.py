@@ -8,6 +8,14 @@
   context -- numba's OpenMP pool is not fork-safe), :class:`DaskEngine` (``dask.distributed``:
   a scheduler address or a ``LocalCluster``).  ``engine.run(fn, tasks)`` yields
   ``(task, summary_or_None, error_text_or_None)`` as tasks finish, in completion order.
+  ``tasks`` is a list or a *feed* (:class:`kinetic.sweep.schedule.Schedule`: ``take(n)`` hands
+  out tasks as they become ready, ``done(task, summary, error)`` is told every result,
+  ``remaining`` counts the rest); engines keep at most one task per worker in flight, so a task
+  released late (a continuation waiting for its neighbour) is not queued behind others.
+
+Workers die with their parent: a pool worker asks the kernel for SIGKILL when its parent
+exits (``prctl(PR_SET_PDEATHSIG)``, Linux) and also watches ``os.getppid()`` from a daemon
+thread (any POSIX system), so killing the main process of a sweep leaves no worker computing.
 
 Threads: every task calls ``numba.set_num_threads(threads)`` with ``workers * threads <= cores``.
 Results do not depend on the thread count (the grid solver's kernels and the DSMC's per-chunk
@@ -21,7 +29,8 @@ import time
 import traceback
 
 __all__ = ["run_task", "cpu_count", "SerialEngine", "PoolEngine",
-           "DaskEngine", "make_engine"]
+           "DaskEngine", "make_engine", "ListFeed"]
+
 
 def cpu_count() -> int:
     """Cores this process may use (scheduler affinity), at least 1."""
@@ -41,18 +50,60 @@ def _set_threads(threads) -> None:
         pass
 
 
+class ListFeed:
+    """A fixed list of independent tasks in the feed protocol (module docstring)."""
+
+    def __init__(self, tasks):
+        self._tasks = list(tasks)
+        self.remaining = len(self._tasks)
+
+    def take(self, n: int) -> list:
+        out, self._tasks = self._tasks[:n], self._tasks[n:]
+        return out
+
+    def done(self, task, summary, error) -> None:
+        self.remaining -= 1
+
+
+def _feed(tasks):
+    return tasks if hasattr(tasks, "take") else ListFeed(tasks)
+
+
+def _solve_task(task, scene):
+    """The dataset of one task: the method run by :func:`kinetic.api.solve_or_fail`, from a
+    start built from the neighbours' states when the task carries them (continuation)."""
+    from .api import solve_or_fail
+
+    def solve(start):
+        return solve_or_fail(scene, task["method"], preset=task.get("preset"),
+                             seed=task.get("seed"), particles=task.get("particles"),
+                             time=task.get("time"), progress=False, start=start)
+
+    start = None
+    if task.get("start_states"):
+        from .sweep.continuation import start_from
+        start = start_from(scene, task["start_states"], task.get("start_step"))
+    ds = solve(start)
+    if start is not None and int(ds["status"].values) == 2:
+        ds = solve(None)   # the start did not serve: a cold start decides
+    return ds
+
+
 def run_task(task: dict) -> dict:
     """Compute one sweep task and write its point file atomically; return a summary dict.
 
     task keys: ``scene`` (JSON), ``method``, ``preset``, ``seed``, ``particles``, ``time``,
     ``threads``, ``path`` (point file), ``attrs`` (extra global attributes, str/int/float).
+    Continuation: ``start_states`` and ``start_step`` (neighbours' solutions, see
+    :mod:`kinetic.sweep.continuation`) give the start; with ``continuation`` the summary
+    carries this point's own ``state`` for its neighbours.
     Any exception inside the computation is recorded in the point file as a failure (status 2,
     message with the exception) -- the sweep goes on.  Returns {index, method, status, message,
-    wall_time, path}.
+    wall_time, path} (and ``state``).
     """
     import numpy as np
 
-    from .api import failed_dataset, solve_or_fail
+    from .api import failed_dataset
     from .dataset import STATUS_FAILED, write_dataset
     from .scene import Scene
 
@@ -60,9 +111,7 @@ def run_task(task: dict) -> dict:
     t0 = time.perf_counter()
     scene = Scene.from_dict(json.loads(task["scene"]), name=task.get("name", "point"))
     try:
-        ds = solve_or_fail(scene, task["method"], preset=task.get("preset"),
-                           seed=task.get("seed"), particles=task.get("particles"),
-                           time=task.get("time"), progress=False)
+        ds = _solve_task(task, scene)
     except Exception as exc:  # noqa: BLE001 - a failed point must not stop the sweep
         tb = traceback.format_exc(limit=3).strip().splitlines()
         ds = failed_dataset(scene, task["method"],
@@ -72,9 +121,13 @@ def run_task(task: dict) -> dict:
     write_dataset(ds, task["path"])
     status = int(ds["status"].values) if "status" in ds else STATUS_FAILED
     wall = float(ds["wall_time"].values) if "wall_time" in ds else float("nan")
-    return {"index": task["index"], "method": task["method"], "status": status,
-            "message": ds.attrs.get("message", ""), "wall_time": wall if np.isfinite(wall) else
-            time.perf_counter() - t0, "path": task["path"]}
+    out = {"index": task["index"], "method": task["method"], "status": status,
+           "message": ds.attrs.get("message", ""), "wall_time": wall if np.isfinite(wall) else
+           time.perf_counter() - t0, "path": task["path"]}
+    if task.get("continuation"):
+        from .sweep.continuation import state_of
+        out["state"] = state_of(ds, scene)
+    return out
 
 
 # ----------------------------------------------------------------------------------- engines
@@ -91,20 +144,53 @@ class SerialEngine:
         return f"serial ({self.threads} numba thread{'s' * (self.threads != 1)})"
 
     def run(self, fn, tasks):
-        for t in tasks:
-            t = dict(t, threads=self.threads)
+        feed = _feed(tasks)
+        while True:
+            batch = feed.take(1)
+            if not batch:
+                return
+            t = dict(batch[0], threads=self.threads)
             try:
-                yield t, fn(t), None
+                res, err = fn(t), None
             except KeyboardInterrupt:
                 raise
             except Exception as exc:  # noqa: BLE001
-                yield t, None, f"{type(exc).__name__}: {exc}"
+                res, err = None, f"{type(exc).__name__}: {exc}"
+            feed.done(t, res, err)
+            yield t, res, err
 
     def close(self):
         pass
 
 
+def _die_with_parent(poll: float = 0.5) -> None:  # pragma: no cover - runs in the child
+    """Exit when the parent process exits: SIGKILL from the kernel (Linux PR_SET_PDEATHSIG)
+    and a daemon thread polling ``os.getppid()`` (portable fallback)."""
+    import signal
+    import threading
+
+    parent = os.getppid()
+    try:
+        import ctypes
+        libc = ctypes.CDLL(None, use_errno=True)
+        PR_SET_PDEATHSIG = 1
+        libc.prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+    except (OSError, AttributeError):
+        pass
+    if os.getppid() != parent:   # the parent died before the request took effect
+        os._exit(1)
+
+    def watch():
+        while True:
+            time.sleep(poll)
+            if os.getppid() != parent:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="die-with-parent", daemon=True).start()
+
+
 def _worker_init(threads: int) -> None:  # pragma: no cover - runs in the child
+    _die_with_parent()
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     _set_threads(threads)
 
@@ -125,22 +211,31 @@ class PoolEngine:
 
     def run(self, fn, tasks):
         import multiprocessing as mp
-        from concurrent.futures import ProcessPoolExecutor, as_completed
+        from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
-        tasks = [dict(t, threads=self.threads) for t in tasks]
-        if not tasks:
+        feed = _feed(tasks)
+        if not feed.remaining:
             return
-        ex = ProcessPoolExecutor(max_workers=min(self.workers, len(tasks)),
+        ex = ProcessPoolExecutor(max_workers=min(self.workers, feed.remaining),
                                  mp_context=mp.get_context("spawn"),
                                  initializer=_worker_init, initargs=(self.threads,))
+        running: dict = {}
         try:
-            futs = {ex.submit(fn, t): t for t in tasks}
-            for fut in as_completed(futs):
-                t = futs[fut]
-                try:
-                    yield t, fut.result(), None
-                except Exception as exc:  # noqa: BLE001 - e.g. BrokenProcessPool
-                    yield t, None, f"{type(exc).__name__}: {exc}"
+            while True:
+                for t in feed.take(self.workers - len(running)):
+                    t = dict(t, threads=self.threads)
+                    running[ex.submit(fn, t)] = t
+                if not running:
+                    return
+                finished, _ = wait(running, return_when=FIRST_COMPLETED)
+                for fut in finished:
+                    t = running.pop(fut)
+                    try:
+                        res, err = fut.result(), None
+                    except Exception as exc:  # noqa: BLE001 - e.g. BrokenProcessPool
+                        res, err = None, f"{type(exc).__name__}: {exc}"
+                    feed.done(t, res, err)
+                    yield t, res, err
         finally:
             ex.shutdown(wait=True, cancel_futures=True)
 
@@ -193,22 +288,29 @@ class DaskEngine:
         return f"dask ({where}, {self.workers} task slots x {self.threads} numba thread(s))"
 
     def run(self, fn, tasks):
-        from distributed import as_completed
+        from distributed import wait
 
-        tasks = [dict(t, threads_by_worker=self.threads_by_worker) for t in tasks]
-        if not tasks:
-            return
-        futs = self.client.map(_dask_task, [fn] * len(tasks), tasks, pure=False)
-        index = {f.key: t for f, t in zip(futs, tasks)}
+        feed = _feed(tasks)
+        running: dict = {}
         try:
-            for fut in as_completed(futs):
-                t = index[fut.key]
-                try:
-                    yield t, fut.result(), None
-                except Exception as exc:  # noqa: BLE001
-                    yield t, None, f"{type(exc).__name__}: {exc}"
+            while True:
+                for t in feed.take(max(1, self.workers) - len(running)):
+                    fut = self.client.submit(_dask_task, fn, dict(
+                        t, threads_by_worker=self.threads_by_worker), pure=False)
+                    running[fut] = t
+                if not running:
+                    return
+                finished = wait(list(running), return_when="FIRST_COMPLETED").done
+                for fut in finished:
+                    t = running.pop(fut)
+                    try:
+                        res, err = fut.result(), None
+                    except Exception as exc:  # noqa: BLE001
+                        res, err = None, f"{type(exc).__name__}: {exc}"
+                    feed.done(t, res, err)
+                    yield t, res, err
         finally:
-            for f in futs:
+            for f in running:
                 f.cancel()
 
     def close(self):

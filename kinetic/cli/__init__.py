@@ -17,6 +17,7 @@ __all__ = ["main", "build_parser", "COMMANDS"]
 # command -> (module in this package, function, help, takes a scene, writes -o)
 COMMANDS = {
     "run": ("run", "main", "grid solver on a scene (default scene if none)", True, True),
+    "relax": ("relax", "main", "relaxation in time from the scene's [initial] state", True, True),
     "closure": ("closure", "main", "Maxwellian-closure temperatures", True, True),
     "compare": ("compare", "main", "closure, grid and DSMC side by side", True, True),
     "sweep": ("sweep", "main", "a grid of scenes (resumable)", False, True),
@@ -42,7 +43,7 @@ def _command_args(name: str, p: argparse.ArgumentParser) -> None:
         p.add_argument("-o", "--output", help="output netCDF file (.nc)")
     if name == "plot":
         p.add_argument("-o", "--output", help="prefix of the PNG files, or a folder")
-    if name == "run":
+    if name in ("run", "relax"):
         add_progress_arg(p)
     mod = importlib.import_module(f"{__name__}.{module}")
     if hasattr(mod, "add_arguments") and module != "inspect":

@@ -24,6 +24,10 @@ def add_arguments(p) -> None:
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE",
                    help="change the base scene, e.g. --set bath.rate=0.2 (repeatable)")
     p.add_argument("--retry-failed", action="store_true", help="recompute failed tasks")
+    p.add_argument("--no-continuation", action="store_true",
+                   help="start every grid point cold (default: from a neighbour's solution)")
+    p.add_argument("--max-points", type=int, default=None, metavar="N",
+                   help="allow sweeps of up to N points (default 10000)")
     add_progress_arg(p)
     p.add_argument("--list", action="store_true", help="list the built-in sweeps and exit")
 
@@ -41,11 +45,11 @@ def main(args) -> int:
     if args.sweep is None:
         raise UserError("sweep: give a sweep TOML file or a built-in sweep name "
                         f"({', '.join(builtin_sweeps())}); `kinetic sweep --list` lists them")
-    sw = load_sweep(args.sweep, parse_overrides(args.overrides))
-    for opt in ("workers", "threads", "dask_local"):
+    for opt in ("workers", "threads", "dask_local", "max_points"):
         v = getattr(args, opt)
         if v is not None and v < 1:
             raise UserError(f"--{opt.replace('_', '-')} = {v}: need at least 1")
+    sw = load_sweep(args.sweep, parse_overrides(args.overrides), max_points=args.max_points)
     output = args.output or f"{sw.name}.nc"
     if Path(output).is_dir():
         output = str(Path(output) / f"{sw.name}.nc")
@@ -63,6 +67,7 @@ def main(args) -> int:
         _, summ = run_sweep(sw, output, engine=engine,
                             progress=False if args.no_progress else None,
                             retry_failed=args.retry_failed,
+                            continuation=False if args.no_continuation else None,
                             log=lambda s: print(f"  {s}", file=sys.stderr))
     finally:
         engine.close()

@@ -1,11 +1,12 @@
 """Accuracy presets of the grid solver and the one place where its options are resolved.
 
-A preset fixes the two final grid sizes, the quadrature sizes, the tolerance, the sizing pass
-and the error checks.  The discretisation error is fourth order in the grid step (log-f
-interpolation, fourth-order differences and weights; docs/numerics.md), so the two grids of a
-preset give a Richardson extrapolation X2 + (X2 - X1) / ((N2/N1)^4 - 1), and |X2 - X1| is the
-(conservative) grid part of the error.  The quadrature part is |X(res+) - X(res)| on the coarser
-grid with every quadrature size increased (:func:`refined`).
+A preset fixes the two final grid sizes, the quadrature sizes, the tolerance, the sizing pass,
+the error checks and the factors of the error model.  The discretisation error is fourth order
+in the grid step (log-f interpolation, fourth-order differences and weights; docs/numerics.md),
+so the two grids of a preset give a Richardson extrapolation X2 + (X2 - X1) / ((N2/N1)^4 - 1);
+|X2 - X1| is the grid part of the error.  The quadrature part is |X(res+) - X(res)| on the
+coarser grid with every quadrature size increased (:func:`refined`).  How the parts and the
+identity residuals make the error bar: :func:`kinetic.methods.grid_budget.combine`.
 """
 from __future__ import annotations
 
@@ -38,22 +39,32 @@ class Preset:
     quadrature_check: bool = True  # estimate the quadrature error with a refined rule
     residual_limit: float = 1e-2   # largest accepted |residual| of the exact moment identities
     # error model (kinetic.methods.grid_budget.combine; calibrated, docs/numerics.md "error model")
-    error_safety: float = 1.0          # bar >= error_safety * sqrt(grid^2 + quadrature^2)
-    residual_weight: float = 1.0       # bar >= residual_weight * identity residual (in X)
+    grid_safety: float = 3.0           # F_g of the grid convergence index F_g grid/(r^4 - 1)
+    quadrature_safety: float = 2.0     # F_q: bar >= F_q * quadrature part
+    residual_weight: float = 0.5       # w: bar >= w * identity residual (in the quantity)
     unchecked_quadrature: float = 0.0  # no quadrature check: quadrature part = this * grid part
     max_iterations: int = 80       # Newton steps of the pseudo-transient fallback
     lattice_seed: int = DEFAULT_LATTICE_SEED
 
 
+#: error-model factors and residual limits per preset: calibrated by
+#: tests/benchmarks/error_calibration.py (coverage >= 95 % against a refined reference on a suite
+#: of scenes; docs/numerics.md, "error model").  The residual limit is the identity residual the
+#: preset's accuracy allows (residuals run ~3-10x the values' errors).
 PRESETS = {
     "quick": Preset(points=(12, 16), resolution=Resolution(4, 7.0, 8, 4, 6), tol=1e-8,
-                    sizing_points=0, quadrature_check=False),
+                    sizing_points=0, quadrature_check=False, residual_limit=1e-2,
+                    grid_safety=3.0, quadrature_safety=2.0, residual_weight=0.5,
+                    unchecked_quadrature=0.5),
     "draft": Preset(points=(16, 24), resolution=Resolution(4, 7.0, 12, 4, 6), tol=1e-9,
-                    sizing_points=16),
+                    sizing_points=16, residual_limit=1e-2,
+                    grid_safety=3.0, quadrature_safety=2.0, residual_weight=0.5),
     "standard": Preset(points=(24, 48), resolution=Resolution(4, 7.0, 12, 6, 8), tol=1e-10,
-                       sizing_points=24),
+                       sizing_points=24, residual_limit=1e-3,
+                       grid_safety=3.0, quadrature_safety=2.0, residual_weight=0.5),
     "fine": Preset(points=(48, 96), resolution=Resolution(6, 7.0, 24, 10, 12), tol=1e-11,
-                   sizing_points=32),
+                   sizing_points=32, residual_limit=1e-4,
+                   grid_safety=3.0, quadrature_safety=2.0, residual_weight=0.5),
 }
 
 

@@ -87,24 +87,26 @@ def applicable(scene, compare_only: bool = False) -> tuple[str, ...]:
     return tuple(n for n in names(compare_only) if METHODS[n].applies(scene) is None)
 
 
-def _homogeneous_driven(scene) -> str | None:
+def _closure_applies(scene) -> str | None:
     if scene.space is not None:
         return "a spatial scene: particles only (dsmc)"
-    if scene.bath.recipe == "none":
-        return "no bath: the freely cooling state has no steady state of this kind"
+    if scene.anisotropic:
+        return "the closure is isotropic"
     return None
 
 
-def _closure_applies(scene) -> str | None:
-    if scene.anisotropic:
-        return "the closure is isotropic"
-    return _homogeneous_driven(scene)
-
-
 def _grid_applies(scene) -> str | None:
+    if scene.space is not None:
+        return "a spatial scene: particles only (dsmc)"
+    return None
+
+
+def _relax_applies(scene) -> str | None:
+    if scene.space is not None:
+        return "a spatial scene: particles only (dsmc)"
     if scene.anisotropic:
-        return "anisotropic scene: the radial grids hold isotropic states only"
-    return _homogeneous_driven(scene)
+        return "anisotropic scene: relaxation runs on the radial grids (isotropic states)"
+    return None
 
 
 register(Method(
@@ -121,6 +123,14 @@ register(Method(
                      "grids (in quadrature with the lattice-randomisation spread <name>_stderr "
                      "if computed), taken as one standard error",
     style=dict(ls="-", marker="o", ms=3, label="kinetic grid solver"), applies=_grid_applies))
+register(Method(
+    "relax", "kinetic.methods.relax_run:run",
+    "time relaxation of the homogeneous equation on radial grids (implicit BDF)",
+    options=("time", "output_times", "preset", "progress", "steady_tol"),
+    uncertainty=("_error",),
+    uncertainty_text="<name>_error of the final state (integrator tolerance and grid)",
+    style=dict(ls="-", marker=None, label="kinetic relaxation"), compare=False,
+    applies=_relax_applies))
 register(Method(
     "dsmc", "kinetic.methods.dsmc_run:run",
     "direct simulation Monte Carlo (homogeneous or spatial)",

@@ -4,25 +4,29 @@ angular lattices.
 
 Every scalar X (T_i, a2, a3, T_1/T_2) gets (:func:`combine`)
 
-    X_error = max( s * sqrt(grid^2 + quadrature^2),  w * residual scale,  floor )
+    X_error = max( sqrt((F_g grid / (r^4 - 1))^2 + (F_q quadrature)^2),  w residual,  floor )
 
-- grid = |X(N2) - X(N1)|, the change between the preset's two grids (the error being fourth
-  order in the grid step, it bounds the extrapolated value's error where the grids are in the
-  asymptotic range);
+- grid = |X(N2) - X(N1)|, the change between the preset's two grids, r = N2/N1: the error being
+  fourth order in the grid step, grid / (r^4 - 1) is the Richardson estimate of the error of the
+  finer grid, and F_g grid / (r^4 - 1) is Roache's grid convergence index (GCI; P. J. Roache,
+  J. Fluids Eng. 116, 405 (1994); F_g = 3 is his safety factor for two-grid studies);
 - quadrature = |X(res+) - X(res)| on the coarser grid, the refined solution taken one Newton step
   from the converged one (the perturbation is small, so one step gives it to second order).
-  Presets without a quadrature check (``quick``) do not estimate it: it is replaced by
-  ``unchecked_quadrature * grid``, and the variable's attributes say so;
-- residual scale: the residuals of the exact steady-state identities (docs/physics.md, "exact
-  identities"), evaluated independently of the gain quadrature, translated into the quantity:
-  T_i |r_E,i| for T_i, (T_1/T_2) sqrt(r_E,1^2 + r_E,2^2) for the ratio, (1 + |a2_i|) |r_4,i| for
-  a2 and (1 + |a3_i|) |r_4,i| for a3 (the v^4 identity is the nearest one to a2 and a3);
-- floor = 10 * tol * max(1, |X|): the Newton tolerance (values that are exact, as in elastic
+  F_q = 2 holds if refining at least halves the quadrature error (err(res) <= quadrature +
+  err(res)/2).  Presets without a quadrature check (``quick``) do not estimate it: it is replaced
+  by ``unchecked_quadrature * grid``, and the variable's attributes say so;
+- residual: the residuals of the exact steady-state identities (docs/physics.md, "exact
+  identities"), evaluated with rules independent of the gain quadrature, so they see both the
+  grid and the quadrature error, translated into the quantity: T_i |r_E,i| for T_i,
+  (T_1/T_2) sqrt(r_E,1^2 + r_E,2^2) for the ratio, (1 + |a2_i|) |r_4,i| for a2 and
+  (1 + |a3_i|) |r_4,i| for a3 (the v^4 identity is the nearest one to a2 and a3);
+- floor = 10 tol max(1, |X|): the Newton tolerance (values that are exact, as in elastic
   mixtures, still get a bar above round-off).
 
-The factors s (``error_safety``), w (``residual_weight``) and ``unchecked_quadrature`` are
-per-preset (:mod:`kinetic.grid.presets`), calibrated against a refined reference on a suite of
-scenes (``tests/benchmarks/error_calibration.py``; docs/numerics.md, "error model").
+The factors F_g (``grid_safety``), F_q (``quadrature_safety``), w (``residual_weight``) and
+``unchecked_quadrature`` are fields of the preset (:mod:`kinetic.grid.presets`), calibrated for at
+least 95 % coverage against a refined reference on a suite of scenes
+(``tests/benchmarks/error_calibration.py``; docs/numerics.md, "error model").
 """
 from __future__ import annotations
 
@@ -81,13 +85,13 @@ def combine(p, best, grid, quad, e_res, f4_res) -> tuple[dict, dict]:
     when not estimated) and the identity residuals ``e_res``, ``f4_res`` per species, with the
     factors of the preset ``p``.  Returns (errors, parts)."""
     err, parts = {}, {}
+    pts = tuple(p.points)
+    richardson = (pts[-1] / pts[-2]) ** 4 - 1.0 if len(pts) >= 2 else np.nan
     for k, v in best.items():
         g = np.abs(np.asarray(grid[k], float))
-        if quad is not None:
-            q = np.abs(np.asarray(quad[k], float))
-        else:
-            q = p.unchecked_quadrature * g
-        discr = p.error_safety * np.hypot(g, q)
+        q = (np.abs(np.asarray(quad[k], float)) if quad is not None
+             else p.unchecked_quadrature * g)
+        discr = np.hypot(p.grid_safety * g / richardson, p.quadrature_safety * q)
         res = p.residual_weight * _residual_scale(k, v, e_res, f4_res)
         floor = 10.0 * p.tol * np.maximum(1.0, np.abs(np.asarray(v, float)))
         # one grid only: no estimate of the discretisation error, so no bar (NaN)
@@ -95,7 +99,8 @@ def combine(p, best, grid, quad, e_res, f4_res) -> tuple[dict, dict]:
         parts[k] = {"grid": g.tolist(),
                     "quadrature": q.tolist() if quad is not None else NOT_ESTIMATED,
                     "residual": np.asarray(res).tolist(),
-                    "error_safety": p.error_safety, "residual_weight": p.residual_weight}
+                    "grid_safety": p.grid_safety, "quadrature_safety": p.quadrature_safety,
+                    "residual_weight": p.residual_weight}
         if quad is None:
             parts[k]["unchecked_quadrature"] = p.unchecked_quadrature
     return err, parts
@@ -107,9 +112,10 @@ def includes(p) -> str:
             p.quadrature_check else
             f"quadrature NOT estimated (no quadrature check in this preset): replaced by "
             f"{p.unchecked_quadrature:g} x grid")
-    return (f"max({p.error_safety:g} x sqrt(grid^2 + quadrature^2), {p.residual_weight:g} x "
-            f"identity residual in this quantity, 10 x tol): grid = change between the two "
-            f"grids; {quad}; calibrated for >= 95 % coverage (docs/numerics.md, 'error model')")
+    return (f"max(sqrt(({p.grid_safety:g} grid / (r^4 - 1))^2 + ({p.quadrature_safety:g} "
+            f"quadrature)^2), {p.residual_weight:g} x identity residual in this quantity, "
+            f"10 tol): grid = change between the two grids (r their ratio of points); {quad}; "
+            f"calibrated for >= 95 % coverage (docs/numerics.md, 'error model')")
 
 
 def error_budget(pipe, sols, theta, c_max) -> Budget:

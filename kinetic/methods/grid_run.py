@@ -1,5 +1,12 @@
-"""The grid method as the registry runs it: options resolved from the call and the scene's
-``[grid]`` table in one place (:func:`kinetic.grid.presets.scene_options`), then the solver."""
+"""The grid method as the registry runs it: the deterministic kinetic solver for the steady
+state the scene has, in the representation its plan chooses:
+
+* radial grids, driven isotropic scene: :func:`kinetic.methods.grid.solve` (options resolved
+  from the call and the scene's ``[grid]`` table in one place,
+  :func:`kinetic.grid.presets.scene_options`);
+* radial grids, no bath: the homogeneous cooling state, :func:`kinetic.cooling.solve_hcs`;
+* Cartesian grids (anisotropic scene): :func:`kinetic.anisotropic.solve`.
+"""
 from __future__ import annotations
 
 __all__ = ["run"]
@@ -31,7 +38,15 @@ def run(scene, preset=None, points=None, progress=None, allow_large=False, **opt
     residual).  The memory and time the grid sizes imply are checked first
     (:func:`kinetic.limits.check`; ``allow_large`` lifts the time limit)."""
     from ..grid.presets import scene_options
+    from ..plan import representation
 
+    rep = representation(scene)
+    if rep == "particles":
+        from ..errors import SolverError
+        raise SolverError("a spatial scene (a [space] table) has no velocity-grid solution; "
+                          "use the DSMC (method 'dsmc', `dsmc-check run`)")
+    if rep == "cartesian" or scene.bath.recipe == "none":
+        return _other_steady(scene, rep, preset, progress, options)
     preset, over = scene_options(scene, preset, points, **options)
     from ..grid.presets import resolve_preset
     from ..limits import check
@@ -47,3 +62,20 @@ def run(scene, preset=None, points=None, progress=None, allow_large=False, **opt
     elif progress is False:
         progress = None
     return solve(scene, preset=preset, progress=progress, **over)
+
+
+def _other_steady(scene, rep, preset, progress, options):
+    """The Cartesian solver (anisotropic scenes) or the cooling state (no bath)."""
+    from ..errors import SolverError
+    unknown = sorted(k for k, v in options.items() if v is not None)
+    if unknown:
+        raise SolverError(f"option(s) {', '.join(unknown)} apply to the radial driven solver "
+                          "only")
+    preset = preset or (scene.grid or {}).get("preset", "standard")
+    if progress is True or progress is False:
+        progress = None
+    if rep == "cartesian":
+        from ..anisotropic import solve as cartesian_solve
+        return cartesian_solve(scene, preset=preset, progress=progress)
+    from ..cooling import solve_hcs
+    return solve_hcs(scene, preset=preset, progress=progress)

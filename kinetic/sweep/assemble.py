@@ -1,8 +1,11 @@
-"""Assembly of a sweep's point files into one dataset with the sweep axes as coordinates.
+"""Assembly of a sweep's point results into one dataset with the sweep axes as coordinates.
 
-``assemble`` is longer than 80 lines because it fills every variable of every method at once
-from the point files (one pass over the files); it is the next piece to split (it should reuse
-:func:`kinetic.compare.stack_methods` per point).
+Every point's methods are stacked by :func:`kinetic.compare.stack_methods` (``method``
+dimension, fills for what a method lacks, uncertainties harmonised into ``<name>_stderr``);
+the points are then concatenated and reshaped onto the sweep axes.  Kept: the variables whose
+other dims are among species/c_bin/w_bin/c_tail (not the comparison's ``_z`` and
+``_closure_deviation``), ``status`` and ``message`` per point and method, the species' scene
+parameters per point and ``point_seed``.
 """
 from __future__ import annotations
 
@@ -15,113 +18,83 @@ from .model import Sweep, point_seed
 
 __all__ = ["assemble"]
 
+_SCENE_VARS = {"mass": "masses", "diameter": "diameters", "density": "densities",
+               "concentration": "concentrations"}
 
-def assemble(sw: Sweep, tasks: list) -> xr.Dataset:
-    """Read the point files of ``tasks`` into one dataset with the sweep axes as coordinates
-    (missing files count as failed with message "not computed")."""
-    from ..compare import COMMON, STACK_DIMS, uncertainty
-    from ..dataset import STATUS_FAILED, open_dataset, set_var
 
-    methods = list(sw.methods)
-    shape = sw.shape
-    P = sw.n_points
-    results: dict = {}
+def _point(sw, i, found: dict):
+    """Point ``i`` stacked over the sweep's methods (a missing result counts as failed)."""
+    from ..api import failed_dataset
+    from ..compare import COMMON, STACK_DIMS, stack_methods
+    missing = [m for m in sw.methods if m not in found]
+    scene = sw.point_scene(i) if missing else None
+    dss = {m: found[m] if m in found else failed_dataset(scene, m, "not computed")
+           for m in sw.methods}
+    st = stack_methods(dss)
+    drop = {f"{v}_{s}" for v in COMMON for s in ("z", "closure_deviation")} | set(_SCENE_VARS)
+    keep = [v for v in st.data_vars if v not in drop and set(st[v].dims) <= STACK_DIMS | {"method"}]
+    st = st[keep]
+    st["message"] = ("method", [str(dss[m].attrs.get("message", "")) for m in sw.methods])
+    return st
+
+
+def assemble(sw: Sweep, tasks: list, results: dict | None = None) -> xr.Dataset:
+    """One dataset of the results of ``tasks``: ``results[(index, method)]`` (datasets in
+    memory) or else the task's point file (missing ones count as failed, "not computed")."""
+    from ..dataset import STATUS_FAILED, open_dataset, provenance, set_var
+    found: dict = {}
     for t in tasks:
+        ds = (results or {}).get((t["index"], t["method"]))
         try:
-            results[(t["index"], t["method"])] = open_dataset(t["path"])
+            ds = ds if ds is not None else open_dataset(t["path"])
         except (OSError, ValueError, KeyError):
-            pass
-    proto: dict = {}   # var -> (dims, attrs, shape, dtype)
-    for ds in results.values():
-        for v in ds.data_vars:
-            if v in proto or v in ("mass", "diameter", "density", "concentration"):
-                continue
-            if set(ds[v].dims) <= STACK_DIMS and not (v.endswith("_stderr") and v[:-7] in COMMON):
-                proto[v] = (ds[v].dims, dict(ds[v].attrs), ds[v].shape, ds[v].dtype)
-    data = {}
-    for v, (dims, attrs, vshape, dtype) in proto.items():
-        integer = np.issubdtype(dtype, np.integer)
-        arr = np.full((len(methods), P) + vshape, -1 if integer else np.nan,
-                      dtype=dtype if integer else float)
-        data[v] = arr
-    for v in COMMON:
-        if v in proto:
-            data[f"{v}_stderr"] = np.full((len(methods), P) + proto[v][2], np.nan)
-    status = np.full((len(methods), P), STATUS_FAILED, dtype=np.int8)
-    message = np.full((len(methods), P), "not computed", dtype=object)
-    for (i, m), ds in results.items():
-        k = methods.index(m)
-        for v in proto:
-            if v in ds and ds[v].shape == proto[v][2]:
-                data[v][k, i] = ds[v].values
-        for v in COMMON:
-            if v in proto and v in ds:
-                data[f"{v}_stderr"][k, i] = uncertainty(ds, v)
-        status[k, i] = int(ds["status"].values) if "status" in ds else STATUS_FAILED
-        message[k, i] = str(ds.attrs.get("message", ""))
-    data.pop("status", None)
-    # species parameters per point (from the scenes; no method dimension)
-    scenes = [sw.point_scene(i) for i in range(P)]
-    if sw.mode == "list":
-        pdims: tuple = ("point",)
-    else:
-        pdims = tuple(a.name for a in sw.axes)
-    out = xr.Dataset()
-    if sw.mode == "list":
-        out.coords["point"] = ("point", np.arange(P))
-        out["point"].attrs = {"long_name": "sweep point index", "units": "1"}
-        for a in sw.axes:
-            out.coords[a.name] = ("point", np.asarray(a.values))
-            out[a.name].attrs = {"long_name": a.long_name, "units": a.units, "path": a.path}
-    else:
-        for a in sw.axes:
-            out.coords[a.name] = (a.name, np.asarray(a.values))
-            out[a.name].attrs = {"long_name": a.long_name, "units": a.units, "path": a.path}
-    for c in ("c_bin", "w_bin", "c_tail", "c_bin_bounds", "w_bin_bounds"):
-        for ds in results.values():
-            if c in ds.coords:
-                out.coords[c] = ds[c]
-                break
-    out.coords["species"] = ("species", list(sw.base.names))
-    out["species"].attrs = {"long_name": "species name", "units": "1"}
-    multi = len(methods) > 1
+            continue
+        found.setdefault(t["index"], {})[t["method"]] = ds
+    points = [_point(sw, i, found.get(i, {})) for i in range(sw.n_points)]
+    names = list(dict.fromkeys(v for p in points for v in p.data_vars))
+    fill = {v: STATUS_FAILED if v == "status" else -1 if np.issubdtype(
+        next(p[v].dtype for p in points if v in p), np.integer) else np.nan for v in names}
+    fill["message"] = "not computed"
+    stack = xr.concat(points, dim="point", data_vars="all", coords="minimal", compat="override",
+                      join="outer", fill_value=fill)
+    multi, shape = len(sw.methods) > 1, sw.shape
+    pdims = ("point",) if sw.mode == "list" else tuple(a.name for a in sw.axes)
+    out = xr.Dataset(coords={c: stack[c] for c in stack.coords
+                             if not {"method", "point"} & set(stack[c].dims)})
     if multi:
-        out.coords["method"] = ("method", methods)
-        out["method"].attrs = {"long_name": "computation method", "units": "1"}
-
-    def put(name, arr, vdims, attrs):
-        arr = arr.reshape((len(methods),) + shape + arr.shape[2:])
-        dims = ("method",) + pdims + tuple(vdims)
-        if not multi:
-            arr, dims = arr[0], dims[1:]
-        set_var(out, name, dims, arr, **attrs)
-
-    for v, arr in data.items():
-        if v.endswith("_stderr") and v[:-7] in COMMON:
-            put(v, arr, proto[v[:-7]][0], {"comment": "one-sigma uncertainty per method; see "
-                                                      "global attribute stderr_source"})
-        else:
-            put(v, arr, proto[v][0], proto[v][1])
-    put("status", status, (), {})
-    put("message", message.astype(str), (), {"long_name": "solver message", "units": "1"})
-    for name, prop in (("mass", "masses"), ("diameter", "diameters"), ("density", "densities"),
-                       ("concentration", "concentrations")):
+        out.coords["method"] = stack["method"]
+    if sw.mode == "list":
+        out.coords["point"] = ("point", np.arange(sw.n_points), {"long_name": "sweep point index",
+                                                                   "units": "1"})
+    for a in sw.axes:
+        out.coords[a.name] = (pdims[0] if sw.mode == "list" else a.name, np.asarray(a.values),
+                              {"long_name": a.long_name, "units": a.units, "path": a.path})
+    for v in names:
+        var = stack[v].transpose("method", "point", ...)
+        arr = var.values.reshape((len(sw.methods),) + shape + var.shape[2:])
+        dims = ("method",) + pdims + var.dims[2:]
+        arr, dims = (arr, dims) if multi else (arr[0], dims[1:])
+        set_var(out, v, dims, arr.astype(str) if v == "message" else arr, **var.attrs)
+    scenes = [sw.point_scene(i) for i in range(sw.n_points)]
+    for name, prop in _SCENE_VARS.items():
         arr = np.array([getattr(s, prop) for s in scenes])
         set_var(out, name, pdims + ("species",), arr.reshape(shape + arr.shape[1:]))
-    set_var(out, "point_seed", pdims, np.array([point_seed(sw.seed, i) for i in range(P)],
-                                               dtype=np.int64).reshape(shape),
-            long_name="per-point seed (SeedSequence(sweep seed, spawn_key=(index,)))")
-    from ..dataset import provenance
-    from ..methods import METHODS
-    out.attrs.update({"Conventions": "CF-1.8", "method": "sweep", "methods": ",".join(methods),
-                      "sweep_name": sw.name, "sweep_description": sw.description,
-                      "sweep_mode": sw.mode, "sweep_seed": int(sw.seed), "preset": sw.preset,
-                      "sweep_axes": json.dumps([{"name": a.name, "path": a.path,
-                                                 "values": list(a.values)} for a in sw.axes]),
-                      "scene": sw.base.to_json(), "scene_name": sw.base.name,
-                      "dimension": int(sw.base.dimension), "bath_recipe": sw.base.bath.recipe,
-                      "stderr_source": json.dumps({m: METHODS[m].uncertainty_text for m in methods}),
-                      "dsmc_settings": json.dumps(sw.dsmc),
-                      "message": f"{int((status == 2).sum())} of {status.size} tasks failed"})
+    set_var(out, "point_seed", pdims, np.array([point_seed(sw.seed, i) for i in range(
+        sw.n_points)], dtype=np.int64).reshape(shape),
+        long_name="per-point seed (SeedSequence(sweep seed, spawn_key=(index,)))")
+    out.attrs.update(_attrs(sw, stack["status"].values))
     out.attrs.update(provenance())
     return out
+
+
+def _attrs(sw: Sweep, status) -> dict:
+    from ..methods import METHODS
+    return {"Conventions": "CF-1.8", "method": "sweep", "methods": ",".join(sw.methods),
+            "sweep_name": sw.name, "sweep_description": sw.description, "sweep_mode": sw.mode,
+            "sweep_seed": int(sw.seed), "preset": sw.preset, "sweep_axes": json.dumps(
+                [{"name": a.name, "path": a.path, "values": list(a.values)} for a in sw.axes]),
+            "scene": sw.base.to_json(), "scene_name": sw.base.name,
+            "dimension": int(sw.base.dimension), "bath_recipe": sw.base.bath.recipe,
+            "stderr_source": json.dumps({m: METHODS[m].uncertainty_text for m in sw.methods}),
+            "dsmc_settings": json.dumps(sw.dsmc),
+            "message": f"{int((status == 2).sum())} of {status.size} tasks failed"}

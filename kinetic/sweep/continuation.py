@@ -36,7 +36,7 @@ def accepts_start(method: str) -> bool:
     return m is not None and "start" in m.options
 
 
-def state_of(ds) -> dict | None:
+def state_of(ds, scene=None) -> dict | None:
     """The continuation state of a finished point's dataset (None: nothing to continue from).
 
     Keys: ``c`` and ``log_f`` (species x node lists), ``temperature`` and
@@ -55,8 +55,28 @@ def state_of(ds) -> dict | None:
     if not (np.all(np.isfinite(lf)) and np.all(np.isfinite(c)) and np.all(T > 0)
             and np.all(Tc > 0)):
         return None
+    model = None if scene is None else _model(scene, c, T).tolist()
     return {"c": c.tolist(), "log_f": lf.tolist(), "temperature": T.tolist(),
-            "closure_temperature": Tc.tolist(), "dimension": int(ds.attrs.get("dimension", 0))}
+            "closure_temperature": Tc.tolist(), "dimension": int(ds.attrs.get("dimension", 0)),
+            "model": model}
+
+
+def _model(scene, c, T):
+    """ln f of the grid solver's cold start (Maxwellian bulk, large-speed balance tail;
+    :func:`kinetic.methods.grid_pipeline.initial_guess`) at reduced speeds ``c`` (species x
+    node) and temperatures ``T``, in the units of the stored ``f`` (n = 1, speed unit
+    sqrt(2 T_i / m_i))."""
+    from ..grid.radial import RadialGrid
+    from ..methods.grid_pipeline import initial_guess
+    N = c.shape[1]
+    grids = [RadialGrid(scene.dimension, N, float(np.sqrt(2.0 * T[i] / scene.masses[i])),
+                        float(N * (c[i, 1] - c[i, 0]))) for i in range(scene.n_species)]
+    u = initial_guess(scene, grids, T)
+    out = []
+    for i, (g, ui) in enumerate(zip(grids, u)):
+        s = g.thermal_speed
+        out.append(ui + scene.dimension * np.log(s) - np.log(scene.densities[i]))
+    return np.array(out)
 
 
 def _combine(states, weights):
@@ -96,6 +116,7 @@ def start_from(scene, states: list, step: float | None = None):
     comb = None
     if len(states) >= 2 and step is not None and np.isfinite(step):
         comb = _combine(states[:2], (1.0 + step, -step))
+    relative = comb is None and states[0].get("model") is not None
     if comb is None:
         s = states[0]
         comb = {"c": np.asarray(s["c"]), "log_f": np.asarray(s["log_f"]),
@@ -105,6 +126,8 @@ def start_from(scene, states: list, step: float | None = None):
         return None
     T = np.asarray(cl.temperature, float) * comb["ratio"]
     c, lf = comb["c"], comb["log_f"]
+    if relative:   # the neighbour's departure from the cold-start model, on this scene's model
+        lf = lf - np.asarray(states[0]["model"]) + _model(scene, c, T)
     N = c.shape[1]
     grids = [RadialGrid(d, N, float(np.sqrt(2.0 * T[i] / scene.masses[i])),
                         float(N * (c[i, 1] - c[i, 0]))) for i in range(S)]

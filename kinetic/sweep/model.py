@@ -11,6 +11,9 @@ Sweep file (TOML)::
     preset = "draft"                   # grid preset (default: the scene's [grid] preset, standard)
     seed = 2024                        # sweep seed: per-point DSMC seeds derive from it
     mode = "product"                   # "product" (Cartesian, default) or "list" (zip the axes)
+    continuation = true                # grid points start from a neighbour's solution
+                                       # (kinetic.sweep.schedule; false: every point cold)
+    max_points = 10000                 # size limit (default MAX_POINTS; --max-points)
     # [dsmc] particles = ..., time = ...   optional DSMC settings for every point
 
     [[axes]]
@@ -34,8 +37,10 @@ Crash safety: every (point, method) task writes its own netCDF file atomically i
 folder ``<output>.parts/`` as soon as it finishes; the file name carries a hash of the task
 (scene, method, preset, seed, DSMC settings, package version), so a rerun skips exactly the
 finished tasks and recomputes changed ones.  The git commit is not part of the hash (a resume
-across a code change keeps the finished points; each point file records its ``git_commit``).  A failed task is recorded (status 2 and the message) and the sweep goes
-on; ``--retry-failed`` recomputes failed tasks.
+across a code change keeps the finished points; each point file records its ``git_commit``),
+nor is the continuation start (each point file records it in ``sweep_start``; continued and
+cold results agree within their ``*_error``).  A failed task is recorded (status 2 and the
+message) and the sweep goes on; ``--retry-failed`` recomputes failed tasks.
 """
 from __future__ import annotations
 
@@ -51,10 +56,13 @@ from ..methods import METHODS
 from ..scene import Scene, builtin_dir, load_scene
 
 __all__ = ["Axis", "Sweep", "sweep_from_dict", "load_sweep", "builtin_sweeps", "point_seed",
-           "SWEEP_KEYS", "AXIS_KEYS"]
+           "check_size", "SWEEP_KEYS", "AXIS_KEYS", "MAX_POINTS"]
 
 SWEEP_KEYS = ("name", "description", "scene", "set", "methods", "preset", "seed", "mode", "axes",
-              "dsmc")
+              "dsmc", "continuation", "max_points")
+#: largest sweep accepted without ``max_points`` (or ``--max-points``): every point is
+#: validated and gets a task and a point file up front
+MAX_POINTS = 10000
 AXIS_KEYS = ("path", "name", "values", "start", "stop", "num", "log", "long_name", "units")
 
 # coordinate attributes for well-known paths
@@ -98,6 +106,7 @@ class Sweep:
     seed: int = 0
     dsmc: dict = field(default_factory=dict)
     description: str = ""
+    continuation: bool = True
 
     @property
     def shape(self) -> tuple:
@@ -152,11 +161,11 @@ def _axis(raw, k: int, base: Scene) -> Axis:
             raise _err(f"{where}.values", vals, "need a non-empty array")
     else:
         try:
-            start, stop, num = float(raw["start"]), float(raw["stop"]), int(raw["num"])
+            start, stop, num = float(raw["start"]), float(raw["stop"]), raw["num"]
         except (KeyError, TypeError, ValueError):
             raise SceneError(f"{where}: need values = [...] or start, stop and num") from None
-        if num < 1:
-            raise _err(f"{where}.num", num, "need at least 1")
+        if isinstance(num, bool) or not isinstance(num, int) or num < 1:
+            raise _err(f"{where}.num", num, "need a whole number of values, at least 1")
         if raw.get("log", False):
             if start <= 0 or stop <= 0:
                 raise SceneError(f"{where}: log = true needs start, stop > 0")
@@ -169,9 +178,16 @@ def _axis(raw, k: int, base: Scene) -> Axis:
     name = raw.get("name")
     if name is None:
         name = path.split(".")[-1].split("]")[-1] or path
-        if name in _RESERVED and path.startswith("species["):
+        if name in _RESERVED and path.startswith("species[") and "]" in path:
             idx = path[len("species["):path.index("]")]
-            sp = idx if idx in base.names else base.names[int(idx)]
+            if idx in base.names:
+                sp = idx
+            elif idx.isdigit() and int(idx) < len(base.names):
+                sp = base.names[int(idx)]
+            else:
+                raise SceneError(f"{where}.path = {path!r}: no species {idx!r}; the base scene "
+                                 f"has {len(base.names)} (index 0 to {len(base.names) - 1} or "
+                                 f"a name among {', '.join(base.names)})")
             name = f"{name}_{sp}"
         elif name in _RESERVED:
             name = path.replace(".", "_")
@@ -189,8 +205,9 @@ def _axis(raw, k: int, base: Scene) -> Axis:
 
 
 def sweep_from_dict(d: dict, name: str = "sweep", where: Path | None = None,
-                    overrides: dict | None = None) -> Sweep:
-    """Validate a TOML-shaped sweep mapping (raises SceneError with a one-line message)."""
+                    overrides: dict | None = None, max_points: int | None = None) -> Sweep:
+    """Validate a TOML-shaped sweep mapping (raises SceneError with a one-line message);
+    ``max_points`` overrides the file's size limit (:func:`check_size`)."""
     for key in d:
         if key not in SWEEP_KEYS:
             raise SceneError(f"{key}: unknown sweep key; allowed keys: {', '.join(SWEEP_KEYS)}")
@@ -219,6 +236,8 @@ def sweep_from_dict(d: dict, name: str = "sweep", where: Path | None = None,
     raw_axes = d.get("axes")
     if not isinstance(raw_axes, list) or not raw_axes:
         raise _err("axes", raw_axes, "need at least one [[axes]] table")
+    check_size(raw_axes, mode, len(methods), d.get("max_points") if max_points is None
+               else max_points)
     axes = tuple(_axis(a, k, base) for k, a in enumerate(raw_axes))
     names = [a.name for a in axes]
     if len(set(names)) != len(names):
@@ -236,12 +255,41 @@ def sweep_from_dict(d: dict, name: str = "sweep", where: Path | None = None,
     for k in dsmc:
         if k not in ("particles", "time"):
             raise SceneError(f"dsmc.{k}: unknown key; allowed keys: particles, time")
+    cont = d.get("continuation", True)
+    if not isinstance(cont, bool):
+        raise _err("continuation", cont, "need true or false")
     sw = Sweep(name=str(d.get("name", name)), base=base, axes=axes, mode=mode,
                methods=tuple(methods), preset=preset, seed=seed, dsmc=dsmc,
-               description=" ".join(str(d.get("description", "")).split()))
+               description=" ".join(str(d.get("description", "")).split()), continuation=cont)
     for i in range(sw.n_points):   # combinations must be valid too (e.g. list mode)
         sw.point_scene(i)
     return sw
+
+
+def _raw_length(raw) -> int:
+    """Number of values an axis table asks for (0 if it cannot tell; _axis then refuses)."""
+    if not isinstance(raw, dict):
+        return 0
+    if isinstance(raw.get("values"), list):
+        return len(raw["values"])
+    num = raw.get("num")
+    return num if isinstance(num, int) and not isinstance(num, bool) and num > 0 else 0
+
+
+def check_size(raw_axes, mode: str, n_methods: int, max_points=None) -> None:
+    """Refuse a sweep of more than ``max_points`` points (default :data:`MAX_POINTS`) from the
+    axis tables alone, before any value is made or validated (SceneError saying the size and
+    how to allow it)."""
+    limit = MAX_POINTS if max_points is None else max_points
+    if isinstance(limit, bool) or not isinstance(limit, int) or limit < 1:
+        raise _err("max_points", limit, "need a positive whole number")
+    lengths = [_raw_length(a) for a in raw_axes]
+    n = max(lengths, default=0) if mode == "list" else int(np.prod([float(k) for k in lengths]))
+    if n > limit:
+        raise SceneError(f"sweep size: {n:.3g} points x {n_methods} method(s) exceeds the limit "
+                         f"of {limit} points (each point is validated and gets a task and a "
+                         f"point file); set max_points = {n} in the sweep file or pass "
+                         f"--max-points {n} to run it anyway")
 
 
 def builtin_sweeps() -> dict:
@@ -256,9 +304,10 @@ def builtin_sweeps() -> dict:
     return out
 
 
-def load_sweep(path_or_name, overrides: dict | None = None) -> Sweep:
+def load_sweep(path_or_name, overrides: dict | None = None,
+               max_points: int | None = None) -> Sweep:
     """Load a sweep from a TOML path or a built-in sweep name; ``overrides`` change the base
-    scene (paths as in Scene.with_field)."""
+    scene (paths as in Scene.with_field); ``max_points``: the size limit (:func:`check_size`)."""
     p = Path(os.fspath(path_or_name))
     if p.is_file():
         try:
@@ -266,10 +315,11 @@ def load_sweep(path_or_name, overrides: dict | None = None) -> Sweep:
         except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
             raise SceneError(f"sweep file {p}: not valid TOML ({' '.join(str(exc).split())})") \
                 from None
-        return sweep_from_dict(d, name=p.stem, where=p.parent, overrides=overrides)
+        return sweep_from_dict(d, name=p.stem, where=p.parent, overrides=overrides,
+                               max_points=max_points)
     entry = builtin_dir().joinpath(f"{path_or_name}.toml")
     if "sweep" in str(path_or_name) and entry.is_file():
         return sweep_from_dict(tomllib.loads(entry.read_text("utf-8")), name=str(path_or_name),
-                               overrides=overrides)
+                               overrides=overrides, max_points=max_points)
     raise SceneError(f"sweep = {str(path_or_name)!r}: no such file or built-in sweep; built-ins: "
                      f"{', '.join(builtin_sweeps())}")

@@ -19,8 +19,9 @@ from pathlib import Path
 from ..engines import make_engine, run_task
 from .assemble import assemble
 from .model import Sweep, point_seed
+from .schedule import Schedule
 
-__all__ = ["work_folder", "make_tasks", "run_sweep", "SweepSummary"]
+__all__ = ["work_folder", "make_tasks", "run_sweep", "SweepSummary", "remove_stale_temporaries"]
 
 
 def _task_key(scene_json, method, preset, seed, dsmc) -> str:
@@ -112,6 +113,7 @@ class SweepSummary:
     wall_time: float
     engine: str
     output: str = ""
+    continuation: bool = False
 
     def __str__(self) -> str:
         s = (f"sweep: {self.total} tasks: {self.done} done, {self.skipped} skipped (finished "
@@ -119,32 +121,64 @@ class SweepSummary:
         if self.lost:
             s += f" ({self.lost} lost to a worker error; rerun to retry them)"
         s += f"; wall time {self.wall_time:.1f} s; engine {self.engine}"
+        if self.continuation:
+            s += "; continuation"
         if self.output:
             s += f"; wrote {self.output}"
         return s
 
 
+def remove_stale_temporaries(folder: Path) -> int:
+    """Delete ``*.tmp<pid>-*`` files in ``folder`` whose writer process is gone (a writer
+    killed mid-write, see :func:`kinetic.dataset.write_dataset`); returns how many."""
+    n = 0
+    for tmp in folder.glob("*.tmp*"):
+        pid = tmp.name.rsplit(".tmp", 1)[-1].split("-", 1)[0]
+        alive = False
+        if pid.isdigit():
+            try:
+                os.kill(int(pid), 0)
+                alive = True
+            except ProcessLookupError:
+                alive = False
+            except PermissionError:
+                alive = True
+        if not alive:
+            try:
+                tmp.unlink()
+                n += 1
+            except OSError:
+                pass
+    return n
+
+
 def run_sweep(sw: Sweep, output, engine=None, progress: bool | None = None,
-              retry_failed: bool = False, log=None):
+              retry_failed: bool = False, log=None, continuation: bool | None = None):
     """Run (or resume) sweep ``sw``; write the assembled dataset to ``output``.
 
     engine: an engine from :mod:`kinetic.engines` (default: process pool on all cores).
-    Returns (dataset, SweepSummary).  Finished tasks in the work folder are skipped.
+    continuation: each grid point starts from its neighbour's solution
+    (:mod:`kinetic.sweep.schedule`; default: the sweep's ``continuation`` setting, on).
+    Returns (dataset, SweepSummary).  Finished tasks in the work folder are skipped; stale
+    temporary files of killed writers in it are removed.
     """
     t0 = time.perf_counter()
     output = Path(output)
     folder = work_folder(output)
     folder.mkdir(parents=True, exist_ok=True)
+    remove_stale_temporaries(folder)
     tasks = make_tasks(sw, folder)
     todo = [t for t in tasks if not _finished(t["path"], retry_failed)]
     skipped = len(tasks) - len(todo)
     own_engine = engine is None
     if engine is None:
         engine = make_engine("pool")
+    cont = sw.continuation if continuation is None else bool(continuation)
+    feed = Schedule(sw, todo, tasks, continuation=cont)
     bar = _Progress(len(todo), sys.stderr.isatty() if progress is None else progress)
     done = failed = lost = 0
     try:
-        for task, res, err in engine.run(run_task, todo):
+        for task, res, err in engine.run(run_task, feed):
             if err is not None:
                 lost += 1
                 failed += 1
@@ -163,5 +197,5 @@ def run_sweep(sw: Sweep, output, engine=None, progress: bool | None = None,
     write_dataset(ds, output)
     summ = SweepSummary(total=len(tasks), done=done, skipped=skipped, failed=failed, lost=lost,
                         wall_time=time.perf_counter() - t0, engine=engine.describe(),
-                        output=str(output))
+                        output=str(output), continuation=cont and feed.used_continuation)
     return ds, summ
