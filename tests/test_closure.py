@@ -85,6 +85,8 @@ def test_recipes_give_opposite_mass_trends():
 @pytest.mark.parametrize("name", sorted(builtin_scenes()))
 def test_residual_at_round_off(name):
     s = load_scene(name)
+    if s.bath.recipe == "none":
+        pytest.skip("no bath: the closure has no steady state (walled scenes are driven by a wall)")
     r = closure_temperatures(s)
     assert r.converged, r.message
     assert np.max(np.abs(r.residual)) < 1e-13
