@@ -15,7 +15,7 @@ import argparse
 import signal
 import sys
 
-from .homogeneous import DEFAULT_PARTICLES, DEFAULT_TIME_MFT
+from .defaults import DEFAULT_PARTICLES, DEFAULT_TIME_MFT
 
 EPILOG = """\
 exit status:

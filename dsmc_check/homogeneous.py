@@ -32,17 +32,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import kernels as K
+from .defaults import DEFAULT_PARTICLES, DEFAULT_SAMPLE_MFT, DEFAULT_TIME_MFT
 
 
 __all__ = ["run", "System", "build_system", "simulate", "resource_estimate",
            "DEFAULT_PARTICLES", "DEFAULT_TIME_MFT", "MAJORANT_SIGMAS"]
 
-#: default number of particles (all species together)
-DEFAULT_PARTICLES = 50_000
-#: default simulated time, in mean free times tau_c at T_b (PHYSICS.md 7)
-DEFAULT_TIME_MFT = 2000.0
-#: default sampling interval, in mean free times
-DEFAULT_SAMPLE_MFT = 2.0
 #: majorant g_max,p = MAJORANT_SIGMAS * sqrt(T_i/m_i + T_j/m_j) (or 1.1 x the largest |g| seen
 #: in the previous interval, if larger).  For Maxwellians the chance that one candidate exceeds
 #: it would be exp(-49/2) = 2e-11 (2-D); measured with a bath about 1.5e-9 (5 in 3.3e9: the

@@ -342,8 +342,8 @@ def test_cli_writes_the_schema(tmp_path, capsys):
     out = tmp_path / "o.nc"
     rc = main(["run", "elastic_mass10", "-o", str(out), "--particles", "400", "--time", "10",
                "--seed", "2", "--no-progress"])
-    assert rc == 0
     ds = open_dataset(out)
+    assert rc == (0 if int(ds["status"]) == 0 else 1)  # a short run: status 1, exit 1
     for v in ("temperature", "temperature_ratio", "a2", "a3", "cooling_rate", "status",
               "wall_time", "temperature_stderr", "a2_stderr", "speed_pdf", "component_pdf",
               "speed_counts", "component_counts", "temperature_t"):
