@@ -361,8 +361,8 @@ def test_python_m_entry_point():
     r = subprocess.run([sys.executable, "-m", "dsmc_check", "run", "elastic_mass10",
                         "--particles", "200", "--time", "2", "--no-progress"],
                        capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stderr
-    assert "T_1/T_2" in r.stdout
+    assert r.returncode == 1, r.stderr  # time 2 is far too short: status 1 (not converged)
+    assert "T_1/T_2" in r.stdout and "status: 1" in r.stdout
 
 
 # ----------------------------------------------------------------------------- slow
