@@ -9,8 +9,7 @@ def _start_up_interrupt(signum, frame):
     raise SystemExit(1)
 
 
-signal.signal(signal.SIGINT, _start_up_interrupt)
-
-from .cli import main  # noqa: E402
-
-sys.exit(main())
+if __name__ == "__main__":  # not when a replica process (spawn) imports this module
+    signal.signal(signal.SIGINT, _start_up_interrupt)
+    from .cli import main
+    sys.exit(main())

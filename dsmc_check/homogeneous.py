@@ -309,8 +309,15 @@ def _species_means(state, system: System) -> np.ndarray:
                      for i in range(system.counts.size)])
 
 
+def histogram_edges():
+    """``(SPEED_EDGES, COMPONENT_EDGES)`` of the shared schema (kinetic.dataset)."""
+    from kinetic.dataset import COMPONENT_EDGES, SPEED_EDGES
+    return SPEED_EDGES, COMPONENT_EDGES
+
+
 def simulate(system: System, t_end: float, sample_interval: float, seed,
-             t_init: np.ndarray, progress: bool = False, hist_block: int | None = None):
+             t_init: np.ndarray, progress: bool = False, hist_block: int | None = None,
+             edges=None):
     """Run the particle system; returns a dict of raw per-sample records (see :func:`run`).
 
     ``seed``: an integer or a ``numpy.random.SeedSequence`` (replicas pass their own child).
@@ -319,10 +326,12 @@ def simulate(system: System, t_end: float, sample_interval: float, seed,
     sampling time, :func:`remove_centre_of_mass`, and moments about each species' mean
     velocity) and with a general bath (moments about each species' mean velocity; the mean
     velocities and per-axis variances are recorded in ``drift_t``, ``axis_t``).
+    ``edges``: the histogram edges (default :func:`histogram_edges`; a replica process gets
+    them from its parent and need not import the dataset module).
     Stops cleanly on KeyboardInterrupt (``interrupted`` = True, records up to the last
     completed sampling interval).
     """
-    from kinetic.dataset import COMPONENT_EDGES, SPEED_EDGES
+    SPEED_EDGES, COMPONENT_EDGES = histogram_edges() if edges is None else edges
 
     d = system.dimension
     ns = system.counts.size

@@ -9,6 +9,8 @@ that of one run of N particles, not of N/R), seeded with its own child
 single-replica run is bit-identical to the plain run).  :mod:`dsmc_check.analysis` pools their
 samples and batches and checks their scatter.
 
+A script that calls ``run(..., replicas=R)`` with R > 1 must guard its top level with
+``if __name__ == "__main__":`` (``spawn`` imports the main module in every worker).
 Processes are started with ``spawn`` (no fork of a parent holding threads or open netCDF files);
 each worker dies with its parent (Linux ``PR_SET_PDEATHSIG``).  Ctrl-C: every worker stops at its
 next sampling time and returns what it has (the records up to its last complete sample); further
@@ -72,13 +74,13 @@ def _worker_init():
 
 def _simulate(args):
     from .homogeneous import simulate
-    system, t_end, dt, seed, t_init, progress = args
-    return simulate(system, t_end, dt, seed, t_init, progress=progress)
+    system, t_end, dt, seed, t_init, progress, edges = args
+    return simulate(system, t_end, dt, seed, t_init, progress=progress, edges=edges)
 
 
 def run_replicas(system, t_end, dt, seed, t_init, replicas: int, progress: bool):
     """Records of ``replicas`` independent runs (:func:`dsmc_check.homogeneous.simulate`)."""
-    from .homogeneous import simulate
+    from .homogeneous import histogram_edges, simulate
 
     if replicas == 1:
         return [simulate(system, t_end, dt, seed, t_init, progress=progress)]
@@ -86,7 +88,9 @@ def run_replicas(system, t_end, dt, seed, t_init, replicas: int, progress: bool)
     import multiprocessing as mp
 
     seeds = np.random.SeedSequence(seed).spawn(replicas)
-    jobs = [(system, t_end, dt, seeds[r], t_init, progress and r == 0) for r in range(replicas)]
+    edges = histogram_edges()
+    jobs = [(system, t_end, dt, seeds[r], t_init, progress and r == 0, edges)
+            for r in range(replicas)]
     ex = cf.ProcessPoolExecutor(max_workers=replicas, mp_context=mp.get_context("spawn"),
                                 initializer=_worker_init)
     try:
