@@ -28,10 +28,11 @@ def integrated_autocorrelation_time(x, c: float = 5.0, bias_correct: bool = Fals
     ``tau_int = 1/2 + sum_{k=1}^{W} rho(k)``; ``tau_int = 0.5`` for uncorrelated samples.
     Returns nan for fewer than 4 samples and 0.5 for a constant series.
     ``bias_correct``: the autocovariances of a series whose own mean was subtracted are low by
-    the variance of that mean, ``2 tau sigma^2 / n``, at every lag, so the windowed sum is low
-    by about ``2 W tau / n`` (Priestley, Spectral Analysis and Time Series (1981), sec. 5.3);
-    returns ``tau / (1 - 2 W / n)`` (denominator at least 1/2).  Matters for short series
-    (n of tens of tau); a few per cent beyond a thousand samples.
+    the variance of that mean, ``2 tau sigma^2 / n``, at every lag (Priestley, Spectral
+    Analysis and Time Series (1981), sec. 5.3), so ``rho_hat(k) = (rho(k) - 2 tau/n) /
+    (1 - 2 tau/n)``; summed over the window and solved for tau this gives
+    ``tau = tau_hat / (1 - (2 W - 2 tau_hat + 1) / n)`` (denominator at least 1/2).  Matters
+    for short series (n of tens of tau); a few per cent beyond a thousand samples.
     """
     x = np.asarray(x, dtype=np.float64)
     n = x.size
@@ -52,7 +53,7 @@ def integrated_autocorrelation_time(x, c: float = 5.0, bias_correct: bool = Fals
             break
     tau = max(tau, 0.5)
     if bias_correct:
-        tau /= max(0.5, 1.0 - 2.0 * w / n)
+        tau /= max(0.5, 1.0 - (2.0 * w - 2.0 * tau + 1.0) / n)
     return float(tau)
 
 
