@@ -39,8 +39,6 @@ DEFAULT_RADIUS_SPACINGS = 2.0
 #: default run length in mean free times (and at least 20 bath times)
 DEFAULT_TIME_MFT = 2000.0
 DEFAULT_SAMPLE_MFT = 2.0
-#: at most this many C(r) centres per species per snapshot
-MAX_CENTRES = 400
 
 
 @dataclass

@@ -63,9 +63,15 @@ Reproducibility: the driver draws one uint64 key per engine call from
 """
 from __future__ import annotations
 
+import numba
 import numpy as np
 
-__all__ = ["select_stream", "mode_params", "Engine"]
+__all__ = ["select_stream", "mode_params", "Engine", "PARALLEL_MIN_PARTICLES"]
+
+#: below this many particles the kernels run on one thread (a parallel region costs ~10 us on
+#: an idle machine and was measured at 35-50 ms on the oversubscribed 2-core development
+#: machine, more than the whole step of 2e4 particles)
+PARALLEL_MIN_PARTICLES = 100_000
 
 
 def select_stream(mode: str):
@@ -101,11 +107,13 @@ class Engine:
     cells (d,) int: cells per axis.  rule: "hard_sphere" (``kmat`` (S, S) =
     sigma_ij^(d-1) B_1 w) or "fixed_rate" (``tau_c``, ``radius`` r_B, ``periodic`` (d,) flags).
     dt: time step.  nchunk: fixed number of cell chunks (parallel pieces) of hard_sphere.
+    threads: numba threads for the kernels (default: 1 below :data:`PARALLEL_MIN_PARTICLES`
+    particles, else numba's default); results do not depend on it.
     """
 
     def __init__(self, x, v, sp, box, masses, alpha, spp, dt, cells, mode="periodic", wp=None,
                  rule="hard_sphere", kmat=None, tau_c=None, radius=None, periodic=None,
-                 nchunk=64):
+                 nchunk=64, threads=None):
         self.x = np.ascontiguousarray(x, dtype=np.float64)
         self.v = np.ascontiguousarray(v, dtype=np.float64)
         self.sp = np.ascontiguousarray(sp, dtype=np.int64)
@@ -138,6 +146,9 @@ class Engine:
         else:
             raise ValueError(f"rule = {rule!r}: allowed 'hard_sphere', 'fixed_rate'")
         self.t = 0.0
+        if threads is None:
+            threads = 1 if n < PARALLEL_MIN_PARTICLES else numba.config.NUMBA_NUM_THREADS
+        self.threads = max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS))
         # accumulators (reset by the driver)
         self.acc = np.zeros((ns, 4))
         self.e_coll = np.zeros((self.nchunk, ns))
@@ -164,8 +175,14 @@ class Engine:
     def sort(self):
         """Reorder the particles by cell (cells.sort_particles) and swap the buffers."""
         from .cells import sort_particles
-        sort_particles(self.x, self.v, self.sp, self.pid, self.box, self.nc, self.cid,
-                       self.start, self.order, self._x2, self._v2, self._sp2, self._pid2)
+        before = numba.get_num_threads()
+        numba.set_num_threads(self.threads)
+        try:
+            sort_particles(self.x, self.v, self.sp, self.pid, self.box, self.nc, self.cid,
+                           self.start, self.order, self._x2, self._v2, self._sp2,
+                           self._pid2)
+        finally:
+            numba.set_num_threads(before)
         self.x, self._x2 = self._x2, self.x
         self.v, self._v2 = self._v2, self.v
         self.sp, self._sp2 = self._sp2, self.sp
@@ -193,8 +210,13 @@ class Engine:
         """``n_steps`` Strang steps ``F(dt/2) C(dt) F(dt/2)`` with the inner half flights fused;
         ``keys``: at least ``2 n_steps + 1`` uint64 keys.  Ends synchronised."""
         dt = self.dt
-        self._flight(0.5 * dt, keys[0])
-        for s in range(n_steps):
-            self.sort()
-            self._collide(keys[2 * s + 1])
-            self._flight(dt if s < n_steps - 1 else 0.5 * dt, keys[2 * s + 2])
+        before = numba.get_num_threads()
+        numba.set_num_threads(self.threads)
+        try:
+            self._flight(0.5 * dt, keys[0])
+            for s in range(n_steps):
+                self.sort()
+                self._collide(keys[2 * s + 1])
+                self._flight(dt if s < n_steps - 1 else 0.5 * dt, keys[2 * s + 2])
+        finally:
+            numba.set_num_threads(before)

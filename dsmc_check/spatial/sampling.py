@@ -26,7 +26,7 @@ from .observables import density_counts, pair_counts, sample_velocities
 __all__ = ["simulate", "add_spatial", "N_RADII", "MAX_CENTRES", "MAX_SNAPSHOT"]
 
 N_RADII = 32
-MAX_CENTRES = 200          # per species and snapshot
+MAX_CENTRES = 100          # per species and snapshot
 MAX_SNAPSHOT = 100_000     # particles kept in the final positions snapshot
 N_DENSITY_SNAPSHOTS = 4
 
@@ -87,6 +87,10 @@ def simulate(eng, scene, s, progress=False):
     done = 0
     interrupted = False
     import time as _t
+
+    import numba
+    threads_before = numba.get_num_threads()
+    numba.set_num_threads(eng.threads)
     wall0 = _t.perf_counter()
     try:
         for k in range(m_planned):
@@ -129,6 +133,8 @@ def simulate(eng, scene, s, progress=False):
             bar.update(t_now, f"T={np.array2string(temps, precision=4)}")
     except KeyboardInterrupt:
         interrupted = True
+    finally:
+        numba.set_num_threads(threads_before)
     bar.update(done * s.sample_interval, force=True)
     bar.close()
     rec["wall"] = _t.perf_counter() - wall0
