@@ -309,6 +309,37 @@ def params_from_scene(scene) -> np.ndarray:
     return wall_params(BOTTOM_HARMONIC, space.gravity, amp=0.0, omega=1.0, alpha_w=1.0)
 
 
+@njit(**JIT_OPTIONS)
+def _work_arrays(wp, spp, kind, nblk):
+    """Per-species wall deviation ``sqrt(T_w/m_i)`` (``sqrt(T_w)`` mass-blind) and the zeroed
+    per-block accumulators of :func:`stream_walls`."""
+    ns = spp.shape[0]
+    sdw = np.empty(ns)
+    for i in range(ns):
+        sdw[i] = math.sqrt(wp[WP_TW] if kind == BOTTOM_THERMAL_MASS_BLIND
+                           else wp[WP_TW] / spp[i, 0])
+    return sdw, np.zeros((nblk, ns, 3)), np.zeros((nblk, WP_NFLAGS), dtype=np.int64)
+
+
+@njit(**JIT_OPTIONS)
+def _stream_block(x, v, sp, blk, h, t, box, spp, kind, g, amp, omega, alpha_w, sdw, key,
+                  part, pflags):
+    """Stream the particles of block ``blk`` with its own random stream (``block_state``).
+    Not inlined into the parallel caller, so that its small arrays stay serial allocations."""
+    rs = np.empty(4, dtype=np.uint64)
+    rs[0], rs[1], rs[2], rs[3] = block_state(key, blk)
+    flags = np.zeros(WP_NFLAGS, dtype=np.int64)
+    for p in range(blk * BLOCK, min(x.shape[0], (blk + 1) * BLOCK)):
+        i = sp[p]
+        de, hits, imp = _stream_one(x, v, p, t, h, g, box, kind, sdw[i], amp, omega,
+                                    alpha_w, rs, _ZIG_KI, _ZIG_WI, _ZIG_FI, flags)
+        part[blk, i, 0] += spp[i, 0] * de
+        part[blk, i, 1] += hits
+        part[blk, i, 2] += spp[i, 0] * imp
+    for k in range(WP_NFLAGS):
+        pflags[blk, k] = flags[k]
+
+
 @njit(**PARALLEL_OPTIONS)
 def stream_walls(x, v, sp, h, t, box, spp, wp, key, acc):
     """Stream function of the walled box (interface: dsmc_check/spatial/engine.py).
@@ -327,27 +358,19 @@ def stream_walls(x, v, sp, h, t, box, spp, wp, key, acc):
     amp = wp[WP_AMP]
     omega = wp[WP_OMEGA]
     alpha_w = wp[WP_ALPHA]
-    sdw = np.empty(ns)
-    for i in range(ns):
-        sdw[i] = math.sqrt(wp[WP_TW] if kind == BOTTOM_THERMAL_MASS_BLIND
-                           else wp[WP_TW] / spp[i, 0])
     nblk = (n + BLOCK - 1) // BLOCK
-    part = np.zeros((nblk, ns, 3))
-    pflags = np.zeros((nblk, WP_NFLAGS), dtype=np.int64)
-    ki, wi, fi = _ZIG_KI, _ZIG_WI, _ZIG_FI
-    for blk in prange(nblk):
-        rs = np.empty(4, dtype=np.uint64)
-        rs[0], rs[1], rs[2], rs[3] = block_state(key, blk)
-        flags = np.zeros(WP_NFLAGS, dtype=np.int64)
-        for p in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
-            i = sp[p]
-            de, hits, imp = _stream_one(x, v, p, t, h, g, box, kind, sdw[i], amp, omega,
-                                        alpha_w, rs, ki, wi, fi, flags)
-            part[blk, i, 0] += spp[i, 0] * de
-            part[blk, i, 1] += hits
-            part[blk, i, 2] += spp[i, 0] * imp
-        for k in range(WP_NFLAGS):
-            pflags[blk, k] = flags[k]
+    # work arrays from a serial helper: in a parallel=True function numba turns np.zeros into
+    # parallel loops, each starting the thread pool (measured: tens of ms per call on a busy
+    # 2-core machine, more than the flight of 2000 particles)
+    sdw, part, pflags = _work_arrays(wp, spp, kind, nblk)
+    if nblk == 1:
+        # one block: no parallel region (its start-up costs more than the block itself)
+        _stream_block(x, v, sp, 0, h, t, box, spp, kind, g, amp, omega, alpha_w, sdw, key,
+                      part, pflags)
+    else:
+        for blk in prange(nblk):
+            _stream_block(x, v, sp, blk, h, t, box, spp, kind, g, amp, omega, alpha_w, sdw,
+                          key, part, pflags)
     for blk in range(nblk):
         for i in range(ns):
             acc[i, 1] += part[blk, i, 0]
