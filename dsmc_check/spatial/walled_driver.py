@@ -9,8 +9,10 @@ are represented by ``particles`` simulated ones (split in the same proportions),
 for ``weight = N_real / N_sim`` real particles, so collision rates per simulated pair carry the
 factor ``weight`` (engine.py) and the paper's N only sets the physical density.  Time step
 ``dt`` (Strang splitting of engine.py: half flights with exact parabolas and wall collisions of
-walls.py, hard-sphere collisions in uniform cells ``cells = (n_x, n_y)``).  One snapshot every
-``sample_every`` steps after ``burn_in``; the run is cut into ``n_batches`` batches of equal
+walls.py; collisions in uniform cells ``cells = (n_x, n_y)``, by the scene's rule: hard_sphere,
+or the paper's fixed_rate with ``collision_time`` tau_c and ``radius`` r_B, default
+``driver.DEFAULT_RADIUS_SPACINGS`` mean interparticle spacings, y not periodic).  One snapshot
+every ``sample_every`` steps after ``burn_in``; the run is cut into ``n_batches`` batches of equal
 numbers of snapshots, each with its own profile sums and energy accounts (batch means).  For
 the harmonic wall the snapshot also goes to one of ``phases`` bins of ``omega t mod 2 pi``.
 
@@ -27,6 +29,7 @@ import numpy as np
 
 from . import profiles as P
 from . import walls as W
+from .driver import DEFAULT_RADIUS_SPACINGS
 
 __all__ = ["DEFAULTS", "run_walled", "walled_dataset", "initial_state"]
 
@@ -102,9 +105,6 @@ def _build(scene, st):
     if scene.space is None or scene.space.boundaries[-1] != "walls":
         raise ValueError(f"scene {scene.name!r}: the walled driver needs [space] boundaries = "
                          "[..., 'walls']")
-    if scene.collision_rule.rule != "hard_sphere":
-        raise ValueError(f"scene {scene.name!r}: collisions.rule = "
-                         f"{scene.collision_rule.rule!r}; the walled driver runs 'hard_sphere'")
     wp = W.params_from_scene(scene)
     box = np.asarray(scene.space.box, dtype=np.float64)
     d = box.size
@@ -124,8 +124,22 @@ def _build(scene, st):
     kmat = sig ** (d - 1) * b1 * weight
     spp = np.zeros((scene.n_species, 4))
     spp[:, 0] = scene.masses
-    eng = Engine(x, v, sp, box, scene.masses, scene.restitution, spp, float(st["dt"]), cells,
-                 mode="walls", wp=wp, rule="hard_sphere", kmat=kmat, nchunk=int(st["nchunk"]))
+    rule = scene.collision_rule
+    if rule.rule == "fixed_rate":
+        tau = float(rule.collision_time)
+        if not float(st["dt"]) < tau:
+            raise ValueError(f"dt = {st['dt']!r}: the fixed_rate rule needs dt < "
+                             f"collisions.collision_time = {tau:g}")
+        radius = float(rule.radius) if rule.radius is not None else \
+            DEFAULT_RADIUS_SPACINGS * (n_real.sum() / float(np.prod(box))) ** (-1.0 / d)
+        periodic = np.array([1] * (d - 1) + [0], dtype=np.int64)
+        eng = Engine(x, v, sp, box, scene.masses, scene.restitution, spp, float(st["dt"]),
+                     cells, mode="walls", wp=wp, rule="fixed_rate", tau_c=tau, radius=radius,
+                     periodic=periodic)
+    else:
+        eng = Engine(x, v, sp, box, scene.masses, scene.restitution, spp, float(st["dt"]),
+                     cells, mode="walls", wp=wp, rule="hard_sphere", kmat=kmat,
+                     nchunk=int(st["nchunk"]))
     return eng, wp, weight, n_sim, cells
 
 
