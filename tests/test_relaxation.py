@@ -1,0 +1,111 @@
+"""Relaxation in time on the radial grids (kinetic.relaxation): invariants and limits.
+
+PHYSICS.md 11: mass per species is constant, a steady state stays, elastic mixtures relax to
+T_b, the H-function decreases without a bath at alpha = 1, and the relaxation ends at the
+steady solver's state.
+"""
+import numpy as np
+import pytest
+
+from kinetic.relaxation import KineticRate, relax
+from kinetic.scene import Scene, load_scene
+from kinetic.solver import solve
+
+
+def mixture(alpha=0.5, recipe=2, rate=1.0, masses=(0.5, 5.0), dim=2):
+    bath = {"recipe": recipe, "temperature": 1.0}
+    if recipe in (1, 2):
+        bath["rate"] = rate
+    return Scene.from_dict({
+        "name": "relax_test", "system": {"dimension": dim, "collision_time": 0.5},
+        "collisions": {"restitution": alpha}, "bath": bath,
+        "species": [{"name": "a", "mass": masses[0], "diameter": 1.0, "density": 0.5},
+                    {"name": "b", "mass": masses[1], "diameter": 1.0, "density": 0.5}]})
+
+
+@pytest.fixture(scope="module")
+def hot_cold():
+    """A quick relaxation of an inelastic driven mixture from T_i = (3, 0.2)."""
+    return relax(mixture(), 0.5, output_times=np.linspace(0, 0.5, 3), preset="quick",
+                 initial=[3.0, 0.2])
+
+
+def test_mass_exact_and_schema(hot_cold):
+    ds = hot_cold
+    assert int(ds.status) == 0, ds.attrs["message"]
+    assert ds.temperature_t.dims == ("t", "species")
+    assert np.abs(ds.mass_residual_t.values).max() < 1e-13
+    np.testing.assert_allclose(ds.temperature_t.values[0], [3.0, 0.2], rtol=2e-5)
+    for name in ("a2_t", "a3_t", "cooling_rate_t", "f_t", "temperature_ratio_t", "temperature",
+                 "a2", "f", "speed", "c"):
+        assert name in ds
+    assert np.all(ds.f_t.values > 0)
+
+
+def test_temperatures_approach_each_other(hot_cold):
+    T = hot_cold.temperature_t.values
+    assert T[-1, 0] < T[0, 0] and T[-1, 1] > T[0, 1]
+
+
+def test_steady_start_stays():
+    s = mixture()
+    st = solve(s, preset="quick")
+    ds = relax(s, 3.0, output_times=[0.0, 1.0, 3.0], preset="quick", initial=st)
+    T = ds.temperature_t.values
+    np.testing.assert_allclose(T, np.broadcast_to(T[0], T.shape), rtol=1e-6)
+    assert ds.attrs["relax_stats"].count("regrid_log") == 1
+
+
+def test_elastic_mixture_relaxes_to_bath():
+    ds = relax(mixture(alpha=1.0, rate=2.0), 6.0, output_times=[0.0, 6.0], preset="quick",
+               initial=[3.0, 0.2])
+    np.testing.assert_allclose(ds.temperature.values, 1.0, atol=5e-5)
+    np.testing.assert_allclose(ds.a2.values, 0.0, atol=1e-4)
+
+
+def test_h_function_decreases_without_bath():
+    ds = relax(mixture(alpha=1.0, recipe="none"), 1.0, output_times=np.linspace(0, 1, 11),
+               preset="quick", initial=[3.0, 0.2])
+    H = ds.h_function_t.values
+    assert np.all(np.diff(H) < 1e-9 * np.abs(H).max()), np.diff(H)
+    assert H[-1] < H[0] - 1e-3
+    E = ds.temperature_t.values @ ds.concentration.values
+    np.testing.assert_allclose(E, E[0], rtol=1e-5)      # elastic: energy conserved
+
+
+def test_jacobian_is_exact():
+    for recipe in (2, "none"):
+        s = mixture(recipe=recipe)
+        from kinetic.relaxation import PRESETS, _initial_y, _start
+        p = PRESETS["quick"]
+        grids, _, _, y = _initial_y(s, _start(s, [1.0, 0.5], p.tail_depth), p, recipe == "none")
+        rate = KineticRate(s, grids, p.resolution, recipe == "none")
+        y = y + 0.2 * np.sin(np.arange(y.size))
+        J = rate.evaluate(y, True)[1]
+        eps = 1e-6
+        for k in (0, 5, y.size - 2, y.size - 1):
+            e = np.zeros_like(y)
+            e[k] = eps
+            col = (rate(0.0, y + e) - rate(0.0, y - e)) / (2 * eps)
+            np.testing.assert_allclose(J[:, k], col, atol=1e-6 * np.abs(col).max())
+
+
+def test_bad_arguments():
+    s = mixture()
+    with pytest.raises(ValueError, match="t_end"):
+        relax(s, -1.0)
+    with pytest.raises(ValueError, match="preset"):
+        relax(s, 1.0, preset="nope")
+    with pytest.raises(ValueError, match="output_times"):
+        relax(s, 1.0, output_times=[0.5, 2.0])
+    with pytest.raises(ValueError, match="initial temperatures"):
+        relax(s, 1.0, initial=[1.0, -1.0])
+
+
+@pytest.mark.slow
+def test_relaxation_ends_at_steady_state():
+    s = load_scene("paper_default")
+    st = solve(s, preset="draft")
+    ds = relax(s, 80.0, output_times=[0.0, 80.0], preset="draft", initial=[3.0, 0.2])
+    err = np.maximum(3 * st.temperature_error.values, 1e-6)
+    assert np.all(np.abs(ds.temperature.values - st.temperature.values) < err)
