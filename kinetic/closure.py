@@ -31,7 +31,7 @@ import numpy as np
 
 from .scene import Scene, SceneError
 
-__all__ = ["ClosureResult", "BatchClosureResult", "NoSteadyState", "cooling_terms",
+__all__ = ["ClosureResult", "BatchClosureResult", "NoSteadyState", "cooling_terms", "hcs_temperatures",
            "closure_temperatures", "closure_temperatures_batch", "closure_dataset",
            "scene_arrays", "closure_table"]
 
@@ -328,6 +328,37 @@ def closure_temperatures(scene: Scene, tol: float = 1e-13, max_iter: int = 100) 
     ratio = float(T[0] / T[1]) if scene.n_species > 1 else float("nan")
     return ClosureResult(temperature=T, temperature_ratio=ratio, cooling_rate=Q / T, residual=r,
                          iterations=iters, converged=conv, message=msg)
+
+
+def hcs_temperatures(scene: Scene, tol: float = 1e-13) -> ClosureResult:
+    """Maxwellian closure of the homogeneous cooling state (``bath.recipe = "none"``,
+    PHYSICS.md 11): equal cooling rates zeta_1 = ... = zeta_S of the formula above, with the
+    mixture temperature sum_i x_i T_i = T_b fixing the scale (zeta ~ sqrt(T), so the ratios
+    do not depend on it). Returns the temperatures at that instant and the common zeta."""
+    from scipy.optimize import root
+
+    S = scene.n_species
+    x = scene.concentrations
+    Tb = scene.bath_temperature
+
+    def zeta(T):
+        return cooling_terms(scene, T) / T
+
+    def fun(v):
+        T = np.exp(v)
+        z = zeta(T)
+        return np.concatenate([(z[:-1] - z[-1]) / abs(z[-1]), [x @ T / Tb - 1.0]])
+
+    sol = root(fun, np.zeros(S) + np.log(Tb), method="hybr", options={"xtol": 1e-15})
+    T = np.exp(sol.x)
+    r = fun(sol.x)
+    conv = bool(np.all(np.isfinite(r)) and np.max(np.abs(r)) < max(tol, 1e-10))
+    z = zeta(T)
+    return ClosureResult(temperature=T, temperature_ratio=float(T[0] / T[1]) if S > 1
+                         else float("nan"), cooling_rate=z, residual=r,
+                         iterations=int(sol.nfev), converged=conv,
+                         message="equal cooling rates (HCS closure)" if conv else
+                         f"not converged: {sol.message}")
 
 
 def cooling_terms(scene: Scene, temperature) -> np.ndarray:
