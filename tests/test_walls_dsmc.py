@@ -66,7 +66,7 @@ def test_barometric_equilibrium_elastic_mass_aware_wall():
     tw = 4.0
     scene = walled_scene(alpha=1.0)
     res = run_walled(scene, particles=1000, time=150.0, burn_in=20.0, dt=0.02,
-                     sample_every=5, n_batches=15, bins=12, bin_ratio=2.0, seed=3)
+                     sample_every=5, bins=12, bin_ratio=2.0, seed=3)
     _check_equilibrium(scene, res, tw, t_tol=0.04)
     assert res["outside"] == 0
 
@@ -78,7 +78,7 @@ def test_barometric_equilibrium_long_with_pdfs():
     tw = 4.0
     scene = walled_scene(alpha=1.0, numbers=(200, 200))
     res = run_walled(scene, particles=4000, time=600.0, burn_in=30.0, dt=0.02,
-                     sample_every=5, n_batches=20, bins=12, bin_ratio=2.0, seed=4,
+                     sample_every=5, bins=12, bin_ratio=2.0, seed=4,
                      strips=(0.0, 1.0, 3.0, 10.0))
     _check_equilibrium(scene, res, tw, t_tol=0.02)
     w, pdf = res["pdf_w"], res["pdf"]
@@ -95,7 +95,7 @@ def test_energy_bookkeeping_numbers_and_confinement():
     the total mechanical energy (exact up to rounding); nobody leaves; numbers per species fixed."""
     scene = walled_scene(alpha=0.8, numbers=(100, 100))
     res = run_walled(scene, particles=600, time=40.0, burn_in=5.0, dt=0.02, sample_every=5,
-                     n_batches=8, bins=10, seed=5)
+                     bins=10, seed=5)
     tb = res["batch_time"]
     de = np.diff(res["mech_energy"], axis=0).sum(axis=1)
     booked = (res["wall_power"].sum(axis=1) - res["dissipation"].sum(axis=1)) * tb
@@ -115,7 +115,7 @@ def test_steady_state_wall_power_equals_dissipation():
     from kinetic.scene import load_scene
 
     res = run_walled(load_scene("paper_wall_thermal"), particles=1000, time=200.0,
-                     burn_in=50.0, dt=0.01, n_batches=20, seed=6)
+                     burn_in=50.0, dt=0.01, seed=6)
     diff = res["wall_power"].sum(axis=1) - res["dissipation"].sum(axis=1)
     err = diff.std(ddof=1) / math.sqrt(diff.size)
     assert abs(diff.mean()) < 3 * err + 1e-3 * res["wall_power"].sum(axis=1).mean()
@@ -128,7 +128,7 @@ def test_harmonic_elastic_tiny_amplitude_with_collisions():
     scene = walled_scene(alpha=1.0, wall={"kind": "harmonic", "amplitude": 1e-3,
                                           "frequency": 2.0, "restitution": 1.0})
     res = run_walled(scene, particles=600, time=40.0, burn_in=0.0, dt=0.02, sample_every=5,
-                     n_batches=8, bins=10, seed=8, start_temperature=4.0)
+                     bins=10, seed=8, start_temperature=4.0)
     per_hit = res["wall_power"].sum() / res["wall_rate"].sum()
     assert res["wall_rate"].sum() * res["batch_time"] > 1000
     assert abs(per_hit) < 1e-3 * 4.0
@@ -142,7 +142,7 @@ def test_harmonic_elastic_tiny_amplitude_with_collisions():
 def test_dataset_has_profiles():
     scene = walled_scene(alpha=0.9)
     res = run_walled(scene, particles=300, time=10.0, burn_in=1.0, dt=0.02, sample_every=5,
-                     n_batches=4, bins=8, seed=9)
+                     bins=8, seed=9)
     ds = walled_dataset(scene, res)
     for v in ("density_profile", "temperature_profile", "temperature_axis_profile",
               "temperature_ratio_profile", "a2_profile", "strip_pdf", "wall_power",

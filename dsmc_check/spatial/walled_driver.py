@@ -12,8 +12,11 @@ factor ``weight`` (engine.py) and the paper's N only sets the physical density. 
 walls.py; collisions in uniform cells ``cells = (n_x, n_y)``, by the scene's rule: hard_sphere,
 or the paper's fixed_rate with ``collision_time`` tau_c and ``radius`` r_B, default
 ``driver.DEFAULT_RADIUS_SPACINGS`` mean interparticle spacings, y not periodic).  One snapshot
-every ``sample_every`` steps after ``burn_in``; the run is cut into ``n_batches`` batches of equal
-numbers of snapshots, each with its own profile sums and energy accounts (batch means).  For
+every ``sample_every`` steps after ``burn_in``; the run is recorded in ``n_batches`` blocks of equal
+numbers of snapshots, each with its own profile sums and energy accounts; after the run the blocks
+are grouped into batches of at least ``BATCH_TAU`` = 10 integrated autocorrelation times of the
+centre-of-mass heights (at least 8 batches; ``batches_adequate`` is False when that forced
+shorter batches), whose spread gives the batch-means errors.  For
 the harmonic wall the snapshot also goes to one of ``phases`` bins of ``omega t mod 2 pi``.
 
 Known limit of the model near the moving wall: a cell that contains the wall at some instant
@@ -36,7 +39,7 @@ __all__ = ["DEFAULTS", "run_walled", "walled_dataset", "initial_state"]
 #: default settings (any of them can be given to run_walled; the scene's [dsmc] particles,
 #: time, seed, burn_in, time_step (dt) and cell_size replace the defaults)
 DEFAULTS = dict(particles=4000, time=400.0, burn_in=100.0, dt=0.01, sample_every=10,
-                cells=None, cell_size=(1.0, 0.25), n_batches=20, bins=40, bin_ratio=8.0,
+                cells=None, cell_size=(1.0, 0.25), n_batches=64, bins=40, bin_ratio=8.0,
                 strips=(0.0, 0.5, 1.5, 4.0, 8.0, math.inf), phases=8, hist_max=12.0,
                 hist_bins=240, seed=1, nchunk=64, start_temperature=None)
 
@@ -214,23 +217,58 @@ def run_walled(scene, progress=False, **overrides) -> dict:
             print(f"  snapshot {s}/{n_snap}  {_time.perf_counter() - t0:.1f}s", flush=True)
     wall = _time.perf_counter() - t0
     area = float(np.prod(box[:-1]))
-    t_batch = per_batch * every * dt
+    # batches of >= BATCH_TAU integrated autocorrelation times of the centre-of-mass heights
+    k, tau, adequate = _blocks_per_batch(com, per_batch, nb)
+    sums, snaps, e_wall, e_coll, n_wall, impulse = (
+        _regroup(a, k) for a in (sums, snaps, e_wall, e_coll, n_wall, impulse))
+    mech = mech[::-1][::k][::-1] if k > 1 else mech
+    t_batch = k * per_batch * every * dt
     prof = P.reduce_profiles(sums.sum(axis=1), snaps.sum(axis=1), edges, area, weight,
                              scene.masses)
     phase_prof = None
     if harmonic:
-        phase_prof = [P.reduce_profiles(sums[:, k], snaps[:, k], edges, area, weight,
-                                        scene.masses) for k in range(nph)]
+        phase_prof = [P.reduce_profiles(sums[:, j], snaps[:, j], edges, area, weight,
+                                        scene.masses) for j in range(nph)]
     w, pdf, sigma = P.strip_pdfs(hists, float(st["hist_max"]))
     return dict(
         settings=st, weight=weight, n_sim=n_sim, cells=cells, edges=edges, profiles=prof,
         phase_profiles=phase_prof, strips=strips, pdf_w=w, pdf=pdf, pdf_sigma=sigma * vscale[
             :, None, None], hists=hists, com=com, snaps=snaps, batch_time=t_batch,
+        tau_int=tau * every * dt, batches_adequate=adequate,
         wall_power=e_wall * weight / t_batch, dissipation=-e_coll * weight / t_batch,
         wall_rate=n_wall * weight / t_batch, wall_force=impulse * weight / t_batch,
         mech_energy=mech * weight, outside=outside, flags=wp[W.WP_FLAGS:].copy(),
         wall_time=wall, burn_wall_time=t_burn, steps=n_burn + n_snap * every,
         particle_steps=(n_burn + n_snap * every) * int(n_sim.sum()), sums=sums)
+
+
+#: batch length in integrated autocorrelation times, and the fewest batches kept
+BATCH_TAU = 10.0
+MIN_BATCHES = 8
+
+
+def _blocks_per_batch(com, per_block, n_blocks):
+    """Recorded blocks per batch so that a batch spans >= BATCH_TAU tau_int (the largest of the
+    species' centre-of-mass series, in snapshots; dsmc_check.statistics), keeping at least
+    MIN_BATCHES batches.  Returns ``(k, tau_int, adequate)``."""
+    from ..statistics import integrated_autocorrelation_time
+
+    tau = max(integrated_autocorrelation_time(com[:, i]) for i in range(com.shape[1]))
+    if not math.isfinite(tau):
+        tau = 0.5
+    k = max(1, int(math.ceil(BATCH_TAU * tau / per_block)))
+    k_max = max(1, n_blocks // MIN_BATCHES)
+    return min(k, k_max), tau, k <= k_max
+
+
+def _regroup(a, k):
+    """Sum groups of ``k`` consecutive blocks (axis 0), dropping the first remainder blocks
+    (those nearest the transient)."""
+    if k == 1:
+        return a
+    nb = a.shape[0] // k
+    a = a[a.shape[0] - nb * k:]
+    return a.reshape((nb, k) + a.shape[1:]).sum(axis=1)
 
 
 def walled_dataset(scene, res):

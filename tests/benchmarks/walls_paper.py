@@ -70,7 +70,7 @@ def run(scene, **kw):
 
 def thermal_table(quick):
     kw = dict(particles=1000 if quick else 2000, time=60.0 if quick else 240.0,
-              burn_in=30.0 if quick else 60.0, dt=0.02, n_batches=12, bins=16, bin_ratio=6.0)
+              burn_in=30.0 if quick else 60.0, dt=0.02, bins=16, bin_ratio=6.0)
     out = {}
     for rule in ("hard_sphere", "fixed_rate"):
         sc = with_rule(load_scene("paper_wall_thermal"), rule)
@@ -105,7 +105,7 @@ def thermal_table(quick):
 
 def omega_table(quick):
     kw = dict(particles=1000 if quick else 2000, time=50.0 if quick else 160.0,
-              burn_in=30.0 if quick else 50.0, dt=0.01, n_batches=10, bins=24, bin_ratio=3.0)
+              burn_in=30.0 if quick else 50.0, dt=0.01, bins=24, bin_ratio=3.0)
     print("\n## Harmonic wall A = 1, alpha = alpha_w = 0.9, hard_sphere: density maximum vs omega")
     print("(heights in box coordinates; the wall moves in [0, 2], mean position y = 1)")
     print("| omega | y_max(n_1 + n_2) | y_max n_1 | y_max n_2 | <y>_1 | <y>_2 | pooled T_1/T_2 "
@@ -133,7 +133,7 @@ def omega_table(quick):
 
 def fm_table(quick):
     kw = dict(particles=1000 if quick else 2000, time=60.0 if quick else 240.0,
-              burn_in=30.0 if quick else 60.0, dt=0.02, n_batches=12, bins=16, bin_ratio=6.0)
+              burn_in=30.0 if quick else 60.0, dt=0.02, bins=16, bin_ratio=6.0)
     print("\n## Feitosa-Menon comparison: m_1/m_2 = 0.3 (0.6 / 2), alpha = 0.93, thermal wall "
           "T_w = 20")
     print("| rule | T_1/T_2 pooled | T_1/T_2 for y in [1, 6) | paper | experiment |")

@@ -104,7 +104,7 @@ def engine_table(particles, steps):
 def time_to_two_percent(quick):
     sc = load_scene("paper_wall_thermal")
     kw = dict(particles=2000, time=40.0 if quick else 120.0, burn_in=40.0, dt=0.02,
-              n_batches=12, bins=16, bin_ratio=6.0)
+              bins=16, bin_ratio=6.0)
     t = time.perf_counter()
     res = WD.run_walled(sc, **kw)
     wall = time.perf_counter() - t
