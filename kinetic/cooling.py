@@ -257,7 +257,8 @@ def _solve_hcs(scene, preset, progress):
                       for i, m in enumerate(mom2)])
     f_res = np.array([(coll[i, 1] + 2 * z2 * m.density * m.v4) / coll[i, 3]
                       for i, m in enumerate(mom2)])
-    pred, fit, local = tail_slopes(scene, g2, u2, s2["temperature"], z2)
+    pred, fit, local = tail_slopes(scene, g2, u2, best["temperature"],
+                                   float(best["cooling_rate"]))
     status, msgs = STATUS_OK, []
     if not (ok1 and ok2):
         status = STATUS_NOT_CONVERGED
