@@ -105,6 +105,34 @@ def driving(scene, axis_temperatures=None, forces=None) -> Driving:
     return Driving(beta, D, F / m[:, None], F, Tk)
 
 
+def closure_mobility(scene, temperatures=None, drv: Driving | None = None) -> np.ndarray:
+    """Linear response of the drifts to small forces at the closure level (Maxwellians at T_i
+    with small drifts u_i; PHYSICS.md 12). Momentum balance of species i (d = 2):
+
+        n_i F_i - n_i m_i beta_i u_i - sum_{j != i} K_ij (u_i - u_j) = 0,
+        K_ij = 2 (1 + alpha_ij) m_i m_j / (m_i + m_j) sigma_ij n_i n_j s_ij sqrt(pi / 2),
+
+    s_ij^2 = T_i / m_i + T_j / m_j: the weak-form transfer -(1 + alpha) m_red sigma B_3
+    <|g| g> linearised in the drift difference, <|c + D| (c + D)> = (1 + 1/d) <|c|> D for a
+    Gaussian relative velocity c (B_3 = 4/3, <|c|> = s sqrt(pi/2) in 2-D). Returns the matrix
+    M with u_i = sum_k M_ik F_k (the mobility of species i under a force on i is M_ii)."""
+    drv = drv or driving(scene)
+    m, n = scene.masses, scene.densities
+    S = scene.n_species
+    T = (np.asarray(temperatures, float) if temperatures is not None
+         else np.asarray(closure_temperatures(scene).temperature, float))
+    A = np.diag(n * m * drv.friction)
+    for i in range(S):
+        for j in range(S):
+            if i != j:
+                s = np.sqrt(T[i] / m[i] + T[j] / m[j])
+                K = (2.0 * (1.0 + scene.restitution[i, j]) * m[i] * m[j] / (m[i] + m[j])
+                     * scene.sigma[i, j] * n[i] * n[j] * s * np.sqrt(np.pi / 2.0))
+                A[i, i] += K
+                A[i, j] -= K
+    return np.linalg.solve(A, np.diag(n))
+
+
 # ---------------------------------------------------------------- presets
 @dataclass(frozen=True)
 class CartesianPreset:
@@ -117,13 +145,17 @@ class CartesianPreset:
 
 
 PRESETS = {
-    "quick": CartesianPreset(points=(16, 24), resolution=CartesianResolution(3, 1.5, 6.0, 10, 2),
+    "quick": CartesianPreset(points=(16, 24), resolution=CartesianResolution(3, 1.5, 5.0, 10, 3),
                              tol=1e-7, sizing_points=0, c_max=6.5, quadrature_check=False),
-    "draft": CartesianPreset(points=(20, 32), resolution=CartesianResolution(3, 1.0, 6.0, 12, 2),
-                             tol=1e-8, sizing_points=16, c_max=7.0),
-    "standard": CartesianPreset(points=(32, 64), resolution=CartesianResolution(4, 1.0, 6.0, 16, 3),
-                                tol=1e-9, sizing_points=20, c_max=7.5),
+    "draft": CartesianPreset(points=(20, 32), resolution=CartesianResolution(4, 1.5, 5.0, 12, 3),
+                             tol=1e-8, sizing_points=16, c_max=6.5),
+    "standard": CartesianPreset(points=(32, 48), resolution=CartesianResolution(4, 1.0, 5.0, 16, 3),
+                                tol=1e-9, sizing_points=20, c_max=6.5),
 }
+"""Accuracy presets. Measured on ``paper_default`` (N = 16, Newton to 1e-9): against the
+quadrature (6, 1.0, 6, 24, 4), T_i changes by 3e-4 with (4, 1.0, 6, 16, 3), 4e-5 with
+(4, 1.5, 6, 16, 3), 5e-3 with (3, 1.5, 6, 10, 2) and with two impact points (impact = 2 is the
+dominant error), not at all when the partner range drops from 6 to 5 thermal speeds."""
 
 
 def refined(res: CartesianResolution) -> CartesianResolution:
@@ -198,8 +230,13 @@ def _log_step(d):
     return np.where(d >= 0.0, d, np.log(np.maximum(1.0 + d, 1e-6)))
 
 
-def newton_krylov(problem, u0, tol=1e-9, max_newton=30, progress=None, eta_max=0.1):
-    """Inexact Newton-Krylov for ``problem.residual`` = 0 from ``u0`` (list of arrays)."""
+def newton_krylov(problem, u0, tol=1e-9, max_newton=30, progress=None, eta_max=0.1,
+                  eta_fixed=None, max_step=5.0):
+    """Inexact Newton-Krylov for ``problem.residual`` = 0 from ``u0`` (list of arrays).
+
+    Steps are applied by ``_log_step`` with the growth limited to ``max_step`` e-folds per node
+    (a tail node that must rise by many e-folds takes several steps; the bulk keeps its Newton
+    step). ``eta_fixed``: a constant GMRES tolerance instead of the Eisenstat-Walker choice."""
     calls0 = problem.op.calls
     x = np.concatenate([np.asarray(u, float).ravel() for u in u0])
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
@@ -217,7 +254,9 @@ def newton_krylov(problem, u0, tol=1e-9, max_newton=30, progress=None, eta_max=0
                     return np.zeros_like(v)
                 e = scale / nv
                 return (problem.residual(x + e * v)[0] - R) / e
-            if rms_old is not None:
+            if eta_fixed is not None:
+                eta = eta_fixed
+            elif rms_old is not None:
                 eta = min(eta_max, max(0.9 * (rms / rms_old) ** 2, 1e-4, 0.5 * tol / rms))
             count = [0]
             A = LinearOperator((x.size, x.size), matvec=jv)
@@ -225,11 +264,15 @@ def newton_krylov(problem, u0, tol=1e-9, max_newton=30, progress=None, eta_max=0
                                 callback=lambda _: count.__setitem__(0, count[0] + 1),
                                 callback_type="pr_norm")
             lin += count[0]
+            delta = np.minimum(np.nan_to_num(delta, nan=0.0), max_step)
             lam, accepted = 1.0, False
             for _ in range(8):
                 trial = x + _log_step(lam * delta)
-                Rt, auxt = problem.residual(trial)
-                rmst = float(np.sqrt(np.mean(Rt * Rt)))
+                try:
+                    Rt, auxt = problem.residual(trial)
+                    rmst = float(np.sqrt(np.mean(Rt * Rt)))
+                except np.linalg.LinAlgError:       # overflow in a trial state
+                    rmst = np.inf
                 if np.isfinite(rmst) and rmst < (1.0 - 1e-4 * lam) * rms:
                     accepted = True
                     break
