@@ -150,6 +150,16 @@ def test_dataset_has_profiles():
         assert v in ds, v
     assert ds["density_profile"].dims == ("species", "height")
     assert int(ds["status"]) == 0
+    harm = walled_scene(alpha=0.9, wall={"kind": "harmonic", "amplitude": 0.5,
+                                         "frequency": 3.0, "restitution": 0.9})
+    res = run_walled(harm, particles=300, time=10.0, burn_in=1.0, dt=0.02, sample_every=5,
+                     bins=8, seed=9, phases=4, start_temperature=2.0)
+    ds = walled_dataset(harm, res)
+    assert ds["density_phase_profile"].shape == (4, 2, 8)
+    # the phase-resolved profiles average back to the time-averaged one (snapshot-weighted)
+    w = res["snaps"].sum(axis=0)
+    back = (ds["density_phase_profile"].values * w[:, None, None]).sum(axis=0) / w.sum()
+    np.testing.assert_allclose(back, ds["density_profile"].values, rtol=1e-12)
 
 
 def test_height_edges_and_density_peak():

@@ -287,8 +287,6 @@ def walled_dataset(scene, res):
         D.set_var(ds, f"{key}_profile", ("species", "height"), pr[key], long_name=long)
         D.set_var(ds, f"{key}_profile_err", ("species", "height"), pr[key + "_err"],
                   long_name=long + ", batch-means standard error")
-    axes = ["x", "y", "z"][: pr["t_axis"].shape[-1] - 1] + ["y" if pr["t_axis"].shape[-1] == 2
-                                                              else "z"]
     axes = ["x", "y"] if pr["t_axis"].shape[-1] == 2 else ["x", "y", "z"]
     ds = ds.assign_coords(axis=("axis", axes))
     D.set_var(ds, "temperature_axis_profile", ("species", "height", "axis"), pr["t_axis"],
@@ -319,6 +317,16 @@ def walled_dataset(scene, res):
               long_name="pdf of v_c / sigma_strip (unit variance) in height strips")
     D.set_var(ds, "strip_w", ("species", "strip", "axis", "w_bin"), res["pdf_w"],
               long_name="rescaled velocity v_c / sigma_strip at the bin centres")
+    if res["phase_profiles"] is not None:
+        nph = len(res["phase_profiles"])
+        ds = ds.assign_coords(wall_phase=("wall_phase", (np.arange(nph) + 0.5) * 2 * math.pi
+                                          / nph))
+        ds["wall_phase"].attrs.update(long_name="harmonic-wall phase omega t mod 2 pi (bin "
+                                      "centre)", units="rad")
+        for key in ("density", "temperature"):
+            D.set_var(ds, f"{key}_phase_profile", ("wall_phase", "species", "height"),
+                      np.stack([p[key] for p in res["phase_profiles"]]),
+                      long_name=f"{key} profile averaged at fixed wall phase")
     D.set_var(ds, "wall_time", (), res["wall_time"])
     D.set_status(ds, D.STATUS_OK, f"{int(res['n_sim'].sum())} simulated particles, weight "
                  f"{res['weight']:.4g}, {res['steps']} steps, outside {res['outside']}")

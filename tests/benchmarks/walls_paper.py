@@ -131,19 +131,26 @@ def omega_table(quick):
     return rows
 
 
-def fm_table(quick):
+def fm_table(quick, a_only_aware=False):
     kw = dict(particles=1000 if quick else 2000, time=60.0 if quick else 240.0,
               burn_in=30.0 if quick else 60.0, dt=0.02, bins=16, bin_ratio=6.0)
     print("\n## Feitosa-Menon comparison: m_1/m_2 = 0.3 (0.6 / 2), alpha = 0.93, thermal wall "
           "T_w = 20")
-    print("| rule | T_1/T_2 pooled | T_1/T_2 for y in [1, 6) | paper | experiment |")
+    print("| rule, wall | T_1/T_2 pooled | T_1/T_2 for y in [1, 6) | paper | experiment |")
     print("|---|---|---|---|---|")
-    for rule in ("hard_sphere", "fixed_rate"):
-        res = run(with_rule(load_scene("paper_wall_feitosa_menon"), rule), **kw)
-        r, e = weighted_ratio(res)
-        rb, eb = weighted_ratio(res, 1.0, 6.0)
-        print(f"| {rule}{' (tau_c = 0.16)' if rule == 'fixed_rate' else ''} | {r:.3f} +- {e:.3f} "
-              f"| {rb:.3f} +- {eb:.3f} | 0.75 | 0.66 +- 0.06 |")
+    base = load_scene("paper_wall_feitosa_menon")
+    d = base.to_dict()
+    d["space"]["bottom_wall"]["mass_aware"] = False
+    printed = Scene.from_dict(d, name=base.name + "_printed")
+    for wall, sc in (("mass-aware", base), ("printed mass-blind", printed)):
+        for rule in ("hard_sphere", "fixed_rate"):
+            if a_only_aware and wall != "mass-aware":
+                continue
+            res = run(with_rule(sc, rule), **kw)
+            r, e = weighted_ratio(res)
+            rb, eb = weighted_ratio(res, 1.0, 6.0)
+            print(f"| {rule}{' (tau_c = 0.16)' if rule == 'fixed_rate' else ''}, {wall} wall "
+                  f"| {r:.3f} +- {e:.3f} | {rb:.3f} +- {eb:.3f} | 0.75 | 0.66 +- 0.06 |")
 
 
 def main(argv=None):
