@@ -103,6 +103,8 @@ def build_dataset(scene, rate, y, records, stats, status, message, p, preset_nam
         "preset": preset_name if isinstance(preset_name, str) else "custom",
         "frame": "cooling (comoving)" if rate.comoving else "fixed",
         "relax_stats": json.dumps({k: v for k, v in stats.items()}),
+        "final_grids": json.dumps([[g.points, g.thermal_speed, g.c_max] for g in rate.grids]),
+        "frame_scale": lam,
         "solver_settings": json.dumps({"points": p.points, "atol": p.atol,
                                        "tail_depth": p.tail_depth,
                                        "regrid_factor": p.regrid_factor,

@@ -84,3 +84,38 @@ def test_bad_scene():
             "species": [{"name": "g", "mass": 1.0, "diameter": 1.0, "density": 0.5}]}))
     with pytest.raises(ValueError, match="restitution"):
         solve_hcs(cooling_scene(alpha=1.0))
+
+
+@pytest.mark.slow
+def test_haff_law_from_relaxation():
+    """Undriven relaxation from a Maxwellian: zeta(t) / sqrt(T(t)) tends to the HCS value on the
+    same grid (1e-4), and T(t) = T1 / (1 + (t - t1)/t0)^p with t0 = 2/zeta(T1) has p = 2 (1e-4)."""
+    import json
+
+    from kinetic.grid.radial import RadialGrid
+
+    s = cooling_scene()
+    times = np.linspace(0.0, 100.0, 21)
+    ds = relax(s, 100.0, output_times=times, preset="quick")
+    assert int(ds.status) == 0, ds.attrs["message"]
+    T = ds.temperature_t.values[:, 0]
+    z = ds.cooling_rate_t.values[:, 0]
+    late = times >= 50.0
+    k = z[late] / np.sqrt(T[late])
+    assert np.ptp(k) / k.mean() < 1e-4
+    # the HCS on the relaxation's final grid, from its final state
+    (N, vth, cmax), = json.loads(ds.attrs["final_grids"])
+    g = RadialGrid(2, N, vth, cmax)
+    lam = float(ds.attrs["frame_scale"])
+    u0 = [np.log(ds.f.values[0] / (np.sqrt(2 * T[-1]) / lam) ** 2 * 0.5)]
+    from kinetic.relaxation import PRESETS
+    u, zeta, ok, r, _, _ = hcs_newton(s, [g], u0, PRESETS["quick"].resolution, tol=1e-10)
+    assert ok
+    from kinetic.diagnostics import moments
+    k_hcs = zeta / np.sqrt(moments(g, u[0], 1.0).temperature)
+    np.testing.assert_allclose(k.mean(), k_hcs, rtol=1e-4)
+    t1, T1 = times[late][0], T[late][0]
+    t0 = 2.0 / (k_hcs * np.sqrt(T1))
+    x = np.log(1.0 + (times[late] - t1) / t0)
+    p = -np.polyfit(x[1:], np.log(T[late][1:] / T1), 1)[0]
+    assert abs(p - 2.0) < 1e-4
