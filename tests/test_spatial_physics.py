@@ -3,7 +3,8 @@
 * Elastic collisions with the bath: T_i = T_b, a2 = 0, a uniform density (S(k) = 1) and
   d_2 = d, each within a few standard errors (docs/spatial.md, exact checks).
 * A small, strongly bathed box with the hard_sphere rule reproduces the homogeneous DSMC and the
-  grid solver on the same parameters (T_1/T_2 and a2 within 3 combined standard errors).
+  grid solver on the same parameters (T_1/T_2 and a2 within 3 combined standard errors; T_i and
+  T_1/T_2 within 0.3 % of the homogeneous DSMC).
 * Same seed, same output, whatever the thread count (subprocesses with 1 and 2 numba threads).
 """
 from __future__ import annotations
@@ -75,6 +76,10 @@ def test_small_box_strong_bath_matches_homogeneous_dsmc_and_grid():
         assert np.all(np.abs(a - b) < 3 * np.hypot(ae, be)), (name, a, ae, b, be)
         c = np.asarray(g[name])
         assert np.all(np.abs(a - c) < 3 * ae + 2e-3), (name, a, ae, c)
+    # the issue's 0.3 %: temperatures and their ratio against the homogeneous DSMC
+    for name in ("temperature", "temperature_ratio"):
+        rel = np.asarray(sp[name]) / np.asarray(h[name]) - 1
+        assert np.all(np.abs(rel) < 3e-3), (name, rel)
 
 
 _REPRO = """
