@@ -88,6 +88,8 @@ DRIVEN = sorted(n for n in builtin_scenes() if load_scene(n).bath.recipe != "non
 @pytest.mark.parametrize("name", DRIVEN)
 def test_residual_at_round_off(name):
     s = load_scene(name)
+    if s.bath.recipe == "none":
+        pytest.skip("no bath: the closure has no steady state (walled scenes are driven by a wall)")
     r = closure_temperatures(s)
     assert r.converged, r.message
     assert np.max(np.abs(r.residual)) < 1e-13

@@ -342,8 +342,8 @@ def test_cli_writes_the_schema(tmp_path, capsys):
     out = tmp_path / "o.nc"
     rc = main(["run", "elastic_mass10", "-o", str(out), "--particles", "400", "--time", "10",
                "--seed", "2", "--no-progress"])
-    assert rc == 0
     ds = open_dataset(out)
+    assert rc == (0 if int(ds["status"]) == 0 else 1)  # a short run: status 1, exit 1
     for v in ("temperature", "temperature_ratio", "a2", "a3", "cooling_rate", "status",
               "wall_time", "temperature_stderr", "a2_stderr", "speed_pdf", "component_pdf",
               "speed_counts", "component_counts", "temperature_t"):
@@ -361,8 +361,8 @@ def test_python_m_entry_point():
     r = subprocess.run([sys.executable, "-m", "dsmc_check", "run", "elastic_mass10",
                         "--particles", "200", "--time", "2", "--no-progress"],
                        capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stderr
-    assert "T_1/T_2" in r.stdout
+    assert r.returncode == 1, r.stderr  # time 2 is far too short: status 1 (not converged)
+    assert "T_1/T_2" in r.stdout and "status: 1" in r.stdout
 
 
 # ----------------------------------------------------------------------------- slow

@@ -9,9 +9,14 @@ are represented by ``particles`` simulated ones (split in the same proportions),
 for ``weight = N_real / N_sim`` real particles, so collision rates per simulated pair carry the
 factor ``weight`` (engine.py) and the paper's N only sets the physical density.  Time step
 ``dt`` (Strang splitting of engine.py: half flights with exact parabolas and wall collisions of
-walls.py, hard-sphere collisions in uniform cells ``cells = (n_x, n_y)``).  One snapshot every
-``sample_every`` steps after ``burn_in``; the run is cut into ``n_batches`` batches of equal
-numbers of snapshots, each with its own profile sums and energy accounts (batch means).  For
+walls.py; collisions in uniform cells ``cells = (n_x, n_y)``, by the scene's rule: hard_sphere,
+or the paper's fixed_rate with ``collision_time`` tau_c and ``radius`` r_B, default
+``driver.DEFAULT_RADIUS_SPACINGS`` mean interparticle spacings, y not periodic).  One snapshot
+every ``sample_every`` steps after ``burn_in``; the run is recorded in ``n_batches`` blocks of equal
+numbers of snapshots, each with its own profile sums and energy accounts; after the run the blocks
+are grouped into batches of at least ``BATCH_TAU`` = 10 integrated autocorrelation times of the
+centre-of-mass heights (at least 8 batches; ``batches_adequate`` is False when that forced
+shorter batches), whose spread gives the batch-means errors.  For
 the harmonic wall the snapshot also goes to one of ``phases`` bins of ``omega t mod 2 pi``.
 
 Known limit of the model near the moving wall: a cell that contains the wall at some instant
@@ -27,13 +32,14 @@ import numpy as np
 
 from . import profiles as P
 from . import walls as W
+from .driver import DEFAULT_RADIUS_SPACINGS
 
 __all__ = ["DEFAULTS", "run_walled", "walled_dataset", "initial_state"]
 
 #: default settings (any of them can be given to run_walled; the scene's [dsmc] particles,
 #: time, seed, burn_in, time_step (dt) and cell_size replace the defaults)
 DEFAULTS = dict(particles=4000, time=400.0, burn_in=100.0, dt=0.01, sample_every=10,
-                cells=None, cell_size=(1.0, 0.25), n_batches=20, bins=40, bin_ratio=8.0,
+                cells=None, cell_size=(1.0, 0.25), n_batches=64, bins=40, bin_ratio=8.0,
                 strips=(0.0, 0.5, 1.5, 4.0, 8.0, math.inf), phases=8, hist_max=12.0,
                 hist_bins=240, seed=1, nchunk=64, start_temperature=None)
 
@@ -102,9 +108,6 @@ def _build(scene, st):
     if scene.space is None or scene.space.boundaries[-1] != "walls":
         raise ValueError(f"scene {scene.name!r}: the walled driver needs [space] boundaries = "
                          "[..., 'walls']")
-    if scene.collision_rule.rule != "hard_sphere":
-        raise ValueError(f"scene {scene.name!r}: collisions.rule = "
-                         f"{scene.collision_rule.rule!r}; the walled driver runs 'hard_sphere'")
     wp = W.params_from_scene(scene)
     box = np.asarray(scene.space.box, dtype=np.float64)
     d = box.size
@@ -124,8 +127,22 @@ def _build(scene, st):
     kmat = sig ** (d - 1) * b1 * weight
     spp = np.zeros((scene.n_species, 4))
     spp[:, 0] = scene.masses
-    eng = Engine(x, v, sp, box, scene.masses, scene.restitution, spp, float(st["dt"]), cells,
-                 mode="walls", wp=wp, rule="hard_sphere", kmat=kmat, nchunk=int(st["nchunk"]))
+    rule = scene.collision_rule
+    if rule.rule == "fixed_rate":
+        tau = float(rule.collision_time)
+        if not float(st["dt"]) < tau:
+            raise ValueError(f"dt = {st['dt']!r}: the fixed_rate rule needs dt < "
+                             f"collisions.collision_time = {tau:g}")
+        radius = float(rule.radius) if rule.radius is not None else \
+            DEFAULT_RADIUS_SPACINGS * (n_real.sum() / float(np.prod(box))) ** (-1.0 / d)
+        periodic = np.array([1] * (d - 1) + [0], dtype=np.int64)
+        eng = Engine(x, v, sp, box, scene.masses, scene.restitution, spp, float(st["dt"]),
+                     cells, mode="walls", wp=wp, rule="fixed_rate", tau_c=tau, radius=radius,
+                     periodic=periodic)
+    else:
+        eng = Engine(x, v, sp, box, scene.masses, scene.restitution, spp, float(st["dt"]),
+                     cells, mode="walls", wp=wp, rule="hard_sphere", kmat=kmat,
+                     nchunk=int(st["nchunk"]))
     return eng, wp, weight, n_sim, cells
 
 
@@ -200,23 +217,58 @@ def run_walled(scene, progress=False, **overrides) -> dict:
             print(f"  snapshot {s}/{n_snap}  {_time.perf_counter() - t0:.1f}s", flush=True)
     wall = _time.perf_counter() - t0
     area = float(np.prod(box[:-1]))
-    t_batch = per_batch * every * dt
+    # batches of >= BATCH_TAU integrated autocorrelation times of the centre-of-mass heights
+    k, tau, adequate = _blocks_per_batch(com, per_batch, nb)
+    sums, snaps, e_wall, e_coll, n_wall, impulse = (
+        _regroup(a, k) for a in (sums, snaps, e_wall, e_coll, n_wall, impulse))
+    mech = mech[::-1][::k][::-1] if k > 1 else mech
+    t_batch = k * per_batch * every * dt
     prof = P.reduce_profiles(sums.sum(axis=1), snaps.sum(axis=1), edges, area, weight,
                              scene.masses)
     phase_prof = None
     if harmonic:
-        phase_prof = [P.reduce_profiles(sums[:, k], snaps[:, k], edges, area, weight,
-                                        scene.masses) for k in range(nph)]
+        phase_prof = [P.reduce_profiles(sums[:, j], snaps[:, j], edges, area, weight,
+                                        scene.masses) for j in range(nph)]
     w, pdf, sigma = P.strip_pdfs(hists, float(st["hist_max"]))
     return dict(
         settings=st, weight=weight, n_sim=n_sim, cells=cells, edges=edges, profiles=prof,
         phase_profiles=phase_prof, strips=strips, pdf_w=w, pdf=pdf, pdf_sigma=sigma * vscale[
             :, None, None], hists=hists, com=com, snaps=snaps, batch_time=t_batch,
+        tau_int=tau * every * dt, batches_adequate=adequate,
         wall_power=e_wall * weight / t_batch, dissipation=-e_coll * weight / t_batch,
         wall_rate=n_wall * weight / t_batch, wall_force=impulse * weight / t_batch,
         mech_energy=mech * weight, outside=outside, flags=wp[W.WP_FLAGS:].copy(),
         wall_time=wall, burn_wall_time=t_burn, steps=n_burn + n_snap * every,
         particle_steps=(n_burn + n_snap * every) * int(n_sim.sum()), sums=sums)
+
+
+#: batch length in integrated autocorrelation times, and the fewest batches kept
+BATCH_TAU = 10.0
+MIN_BATCHES = 8
+
+
+def _blocks_per_batch(com, per_block, n_blocks):
+    """Recorded blocks per batch so that a batch spans >= BATCH_TAU tau_int (the largest of the
+    species' centre-of-mass series, in snapshots; dsmc_check.statistics), keeping at least
+    MIN_BATCHES batches.  Returns ``(k, tau_int, adequate)``."""
+    from ..statistics import integrated_autocorrelation_time
+
+    tau = max(integrated_autocorrelation_time(com[:, i]) for i in range(com.shape[1]))
+    if not math.isfinite(tau):
+        tau = 0.5
+    k = max(1, int(math.ceil(BATCH_TAU * tau / per_block)))
+    k_max = max(1, n_blocks // MIN_BATCHES)
+    return min(k, k_max), tau, k <= k_max
+
+
+def _regroup(a, k):
+    """Sum groups of ``k`` consecutive blocks (axis 0), dropping the first remainder blocks
+    (those nearest the transient)."""
+    if k == 1:
+        return a
+    nb = a.shape[0] // k
+    a = a[a.shape[0] - nb * k:]
+    return a.reshape((nb, k) + a.shape[1:]).sum(axis=1)
 
 
 def walled_dataset(scene, res):
@@ -235,8 +287,6 @@ def walled_dataset(scene, res):
         D.set_var(ds, f"{key}_profile", ("species", "height"), pr[key], long_name=long)
         D.set_var(ds, f"{key}_profile_err", ("species", "height"), pr[key + "_err"],
                   long_name=long + ", batch-means standard error")
-    axes = ["x", "y", "z"][: pr["t_axis"].shape[-1] - 1] + ["y" if pr["t_axis"].shape[-1] == 2
-                                                              else "z"]
     axes = ["x", "y"] if pr["t_axis"].shape[-1] == 2 else ["x", "y", "z"]
     ds = ds.assign_coords(axis=("axis", axes))
     D.set_var(ds, "temperature_axis_profile", ("species", "height", "axis"), pr["t_axis"],
@@ -267,6 +317,16 @@ def walled_dataset(scene, res):
               long_name="pdf of v_c / sigma_strip (unit variance) in height strips")
     D.set_var(ds, "strip_w", ("species", "strip", "axis", "w_bin"), res["pdf_w"],
               long_name="rescaled velocity v_c / sigma_strip at the bin centres")
+    if res["phase_profiles"] is not None:
+        nph = len(res["phase_profiles"])
+        ds = ds.assign_coords(wall_phase=("wall_phase", (np.arange(nph) + 0.5) * 2 * math.pi
+                                          / nph))
+        ds["wall_phase"].attrs.update(long_name="harmonic-wall phase omega t mod 2 pi (bin "
+                                      "centre)", units="rad")
+        for key in ("density", "temperature"):
+            D.set_var(ds, f"{key}_phase_profile", ("wall_phase", "species", "height"),
+                      np.stack([p[key] for p in res["phase_profiles"]]),
+                      long_name=f"{key} profile averaged at fixed wall phase")
     D.set_var(ds, "wall_time", (), res["wall_time"])
     D.set_status(ds, D.STATUS_OK, f"{int(res['n_sim'].sum())} simulated particles, weight "
                  f"{res['weight']:.4g}, {res['steps']} steps, outside {res['outside']}")
