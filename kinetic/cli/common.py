@@ -11,7 +11,7 @@ from pathlib import Path
 
 __all__ = ["UserError", "EXIT_OK", "EXIT_NOT_CONVERGED", "EXIT_BAD_INPUT", "EXIT_HELP",
            "add_scene_args", "scene_from_args", "check_output", "add_progress_arg",
-           "progress_enabled"]
+           "progress_enabled", "write_result"]
 
 EXIT_OK, EXIT_NOT_CONVERGED, EXIT_BAD_INPUT = 0, 1, 2
 EXIT_HELP = """exit status: 0 ok; 1 finished but not converged, failed its own checks, or
@@ -63,3 +63,19 @@ def check_output(path, what: str = "-o/--output") -> Path | None:
         return check_output_path(path, what)
     except OutputPathError as exc:
         raise UserError(str(exc)) from None
+
+
+def write_result(ds, out: Path | None, overwrite: bool = False) -> None:
+    """Write a result where the output policy puts it (a status-1 result never replaces an
+    existing file unless ``overwrite``), and say where."""
+    if out is None:
+        return
+    import sys
+
+    from ..dataset import write_dataset
+    from ..output_policy import place_result
+    target, note = place_result(out, int(ds["status"]), overwrite)
+    if note:
+        print(f"note: {note}", file=sys.stderr)
+    write_dataset(ds, target)
+    print(f"wrote {target}")

@@ -1,9 +1,9 @@
 """``kinetic relax``: relaxation in time of a homogeneous scene from its ``[initial]`` state."""
 from __future__ import annotations
 
-import sys
 
-from .common import EXIT_NOT_CONVERGED, EXIT_OK, UserError, check_output, progress_enabled
+from .common import (EXIT_NOT_CONVERGED, EXIT_OK, UserError, check_output, progress_enabled,
+                     write_result)
 
 __all__ = ["add_arguments", "main"]
 
@@ -39,15 +39,8 @@ def main(args) -> int:
                    preset=args.preset, progress=progress_enabled(args))
     except (SolverError, ValueError) as exc:
         raise UserError(str(exc)) from None
-    from ..dataset import write_dataset
     from ..report import summary
     print(summary(ds))
     status = int(ds["status"])
-    if out is not None:
-        from ..output_policy import place_result
-        target, note = place_result(out, status, args.overwrite)
-        if note:
-            print(f"note: {note}", file=sys.stderr)
-        write_dataset(ds, target)
-        print(f"wrote {target}")
+    write_result(ds, out, args.overwrite)
     return EXIT_OK if status == 0 else EXIT_NOT_CONVERGED

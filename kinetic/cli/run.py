@@ -3,7 +3,8 @@ from __future__ import annotations
 
 import sys
 
-from .common import EXIT_NOT_CONVERGED, EXIT_OK, UserError, check_output, progress_enabled
+from .common import (EXIT_NOT_CONVERGED, EXIT_OK, UserError, check_output, progress_enabled,
+                     write_result)
 
 __all__ = ["add_arguments", "main"]
 
@@ -38,15 +39,8 @@ def main(args) -> int:
         raise UserError(str(exc)) from None
     if show:
         sys.stderr.write("\n")
-    from ..dataset import write_dataset
     from ..report import grid_report
     print(grid_report(ds, scene))
     status = int(ds["status"])
-    if out is not None:
-        from ..output_policy import place_result
-        target, note = place_result(out, status, args.overwrite)
-        if note:
-            print(f"note: {note}", file=sys.stderr)
-        write_dataset(ds, target)
-        print(f"wrote {target}")
+    write_result(ds, out, args.overwrite)
     return EXIT_OK if status == 0 else EXIT_NOT_CONVERGED
