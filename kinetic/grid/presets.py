@@ -41,30 +41,34 @@ class Preset:
     # error model (kinetic.methods.grid_budget.combine; calibrated, docs/numerics.md "error model")
     grid_safety: float = 3.0           # F_g of the grid convergence index F_g grid/(r^4 - 1)
     quadrature_safety: float = 2.0     # F_q: bar >= F_q * quadrature part
-    residual_weight: float = 0.5       # w: bar >= w * identity residual (in the quantity)
+    residual_weight: float = 1.0       # w: bar >= w * identity residual (in the quantity)
     unchecked_quadrature: float = 0.0  # no quadrature check: quadrature part = this * grid part
     max_iterations: int = 80       # Newton steps of the pseudo-transient fallback
     lattice_seed: int = DEFAULT_LATTICE_SEED
 
 
-#: error-model factors and residual limits per preset: calibrated by
-#: tests/benchmarks/error_calibration.py (coverage >= 95 % against a refined reference on a suite
-#: of scenes; docs/numerics.md, "error model").  The residual limit is the identity residual the
-#: preset's accuracy allows (residuals run ~3-10x the values' errors).
+#: Error-model factors (kinetic.methods.grid_budget.combine) and residual limits per preset,
+#: calibrated by tests/benchmarks/error_calibration.py (coverage >= 95 % against a refined
+#: reference on a suite of scenes; docs/numerics.md, "error model"): grid_safety 3 is Roache's
+#: two-grid factor, except draft, whose grids 16 and 24 are too close for the asymptotic range
+#: (one scene's error 1.3x the grid change: 6); quadrature_safety 2 holds when refining at least
+#: halves the quadrature error; the identity residual enters at face value (weight 1); quick's
+#: quadrature part, not measured, is taken as half its grid part.  The residual limit is the
+#: identity residual the preset's accuracy allows (the residuals run ~3-10x the values' errors).
 PRESETS = {
     "quick": Preset(points=(12, 16), resolution=Resolution(4, 7.0, 8, 4, 6), tol=1e-8,
                     sizing_points=0, quadrature_check=False, residual_limit=1e-2,
-                    grid_safety=3.0, quadrature_safety=2.0, residual_weight=0.5,
+                    grid_safety=3.0, quadrature_safety=2.0, residual_weight=1.0,
                     unchecked_quadrature=0.5),
     "draft": Preset(points=(16, 24), resolution=Resolution(4, 7.0, 12, 4, 6), tol=1e-9,
                     sizing_points=16, residual_limit=1e-2,
-                    grid_safety=3.0, quadrature_safety=2.0, residual_weight=0.5),
+                    grid_safety=6.0, quadrature_safety=2.0, residual_weight=1.0),
     "standard": Preset(points=(24, 48), resolution=Resolution(4, 7.0, 12, 6, 8), tol=1e-10,
                        sizing_points=24, residual_limit=1e-3,
-                       grid_safety=3.0, quadrature_safety=2.0, residual_weight=0.5),
+                       grid_safety=3.0, quadrature_safety=2.0, residual_weight=1.0),
     "fine": Preset(points=(48, 96), resolution=Resolution(6, 7.0, 24, 10, 12), tol=1e-11,
                    sizing_points=32, residual_limit=1e-4,
-                   grid_safety=3.0, quadrature_safety=2.0, residual_weight=0.5),
+                   grid_safety=3.0, quadrature_safety=2.0, residual_weight=1.0),
 }
 
 

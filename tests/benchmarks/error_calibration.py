@@ -19,7 +19,11 @@ Suite: the built-in homogeneous scenes plus a seeded pairwise covering array (th
 Each scene is solved at every preset (``quick`` with its quadrature check switched on, which does
 not change the values, so that the quadrature part is known for the calibration) and once as a
 reference: the ``fine`` preset with grids (64, 128) and every quadrature size +50 %
-(``REFERENCE``; grids (96, 192) cost 1.5x more, too much for a shared 2-core machine).  True error = |X(preset) - X(reference)| for X in temperature, temperature_ratio,
+(``REFERENCE``; grids (96, 192) cost 1.5x more, too much for a shared 2-core machine).  In 3-D
+the refined reference takes more than 4 minutes per scene on a shared 2-core machine, so there
+the ``fine`` preset is the reference of quick, draft and standard (its own error is 10-100x below
+their true errors) and the fine preset's coverage is measured on the 2-D scenes only
+(``--full-reference`` computes the refined reference in 3-D as well).  True error = |X(preset) - X(reference)| for X in temperature, temperature_ratio,
 a2, a3 (per species).  The ingredients of the error model (grid and quadrature parts, identity
 residuals) are stored per scene and preset, so both error models are evaluated on the same solves:
 
@@ -119,15 +123,15 @@ def _too_costly(p) -> bool:
 
 
 def suite(seed: int = 3) -> list:
-    """[(name, scene factory)] of the whole suite: built-ins first, then the design points,
-    cheapest first (fewer species, d = 2)."""
+    """[(name, scene factory)] of the whole suite: the 2-D built-ins, then the design points
+    (2-D first, fewer species first), then the 3-D built-in: cheapest first."""
     from kinetic.scene import load_scene
 
-    out = [(n, (lambda n=n: load_scene(n))) for n in BUILTIN]
+    out = [(n, (lambda n=n: load_scene(n))) for n in BUILTIN if n != "spheres_3d"]
     pts = [p for p in design_points(seed) if not _too_costly(p)]
-    pts.sort(key=lambda p: (int(p["species"]) + int(p["dimension"]), int(p["species"])))
+    pts.sort(key=lambda p: (int(p["dimension"]), int(p["species"])))
     out += [(point_label(p), (lambda p=p: point_scene(p))) for p in pts]
-    return out
+    return out + [("spheres_3d", lambda: load_scene("spheres_3d"))]
 
 
 # ---------------------------------------------------------------------------- solves
@@ -160,8 +164,9 @@ def record_of(ds) -> dict:
     return rec
 
 
-def run_scene(name, factory, timeout) -> dict:
-    """All presets and the reference on one scene."""
+def run_scene(name, factory, timeout, full_reference=False) -> dict:
+    """All presets and the reference on one scene (in 3-D the fine preset stands in for the
+    reference unless ``full_reference``)."""
     from kinetic.methods.grid import solve
 
     out = {"scene": name, "presets": {}}
@@ -175,12 +180,17 @@ def run_scene(name, factory, timeout) -> dict:
             ds = solve(scene, preset=P, **kw)
             signal.alarm(0)
             out["presets"][P] = record_of(ds)
-        signal.alarm(int(timeout))
-        t0 = time.perf_counter()
-        ds = solve(scene, preset="fine", **REFERENCE)
-        signal.alarm(0)
-        out["reference"] = record_of(ds)
-        out["reference"]["wall"] = time.perf_counter() - t0
+        if scene.dimension == 3 and not full_reference:
+            out["reference"] = out["presets"]["fine"]
+            out["reference_kind"] = "fine preset"
+        else:
+            signal.alarm(int(timeout))
+            t0 = time.perf_counter()
+            ds = solve(scene, preset="fine", **REFERENCE)
+            signal.alarm(0)
+            out["reference"] = record_of(ds)
+            out["reference"]["wall"] = time.perf_counter() - t0
+            out["reference_kind"] = "refined"
     except _Timeout:
         out["skipped"] = f"a solve took longer than {timeout:g} s"
     except Exception as exc:  # noqa: BLE001 - a refused scene is recorded and left out
@@ -222,7 +232,7 @@ def table_rows(results: list, model) -> dict:
     for P in PRESET_NAMES:
         per = {k: ([], []) for k in QUANTITIES}
         for r in results:
-            if "skipped" in r:
+            if "skipped" in r or (P == "fine" and r.get("reference_kind") == "fine preset"):
                 continue
             rec, ref = r["presets"][P], r["reference"]
             bars = model(rec, P)
@@ -299,6 +309,8 @@ def main(argv=None):
     ap.add_argument("--only", default=None, help="comma-separated scene names")
     ap.add_argument("--timeout", type=float, default=240.0, help="seconds per solve")
     ap.add_argument("--analyse-only", action="store_true")
+    ap.add_argument("--full-reference", action="store_true",
+                    help="the refined reference in 3-D too (minutes per scene)")
     ap.add_argument("--list", action="store_true", help="print the suite and stop")
     args = ap.parse_args(argv)
     os.environ.setdefault("NUMBA_CACHE_DIR", "/tmp/nbcache")
@@ -321,7 +333,7 @@ def main(argv=None):
             if os.path.exists(path):
                 continue
             t0 = time.perf_counter()
-            r = run_scene(name, factory, args.timeout)
+            r = run_scene(name, factory, args.timeout, args.full_reference)
             r["wall_total"] = time.perf_counter() - t0
             with open(path + ".tmp", "w") as fh:
                 json.dump(r, fh)
