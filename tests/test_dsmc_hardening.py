@@ -62,16 +62,23 @@ def test_white_noise_temperature_has_no_run_length_bias():
     assert abs(t - grid) < 4 * se + 0.005 * grid, (t, se, grid)
 
 
+@pytest.fixture(scope="module")
+def white_noise_mixture_grid():
+    from kinetic.solver import solve
+    return solve(_white_noise_mixture(), preset="draft")
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("particles,time", [(4000, 400.0), (4000, 1600.0), (40000, 200.0)])
-def test_white_noise_mixture_matches_grid(particles, time):
+def test_white_noise_mixture_matches_grid(white_noise_mixture_grid, particles, time):
     """d = 2, alpha = 0.5, m2/m1 = 10, noise [1, 1] (the issue's case: 0.18060 +- 1e-4 against
-    the grid's 0.18311 before the fix): T_1/T_2 within 4 combined errors plus 1/N."""
-    from kinetic.solver import solve
-
+    the grid's 0.18311 before the fix): T_1/T_2 within 4 combined errors plus 1/N, at two
+    sizes and two run lengths (the old offset grew with the run time and fell with N)."""
     scene = _white_noise_mixture()
-    g = solve(scene, preset="draft")
+    g = white_noise_mixture_grid
     ds = H.run(scene, particles=particles, time=time, seed=1, progress=False)
+    print(particles, time, float(ds["temperature_ratio"]), float(ds["temperature_ratio_stderr"]),
+          float(g["temperature_ratio"]), float(g["temperature_ratio_error"]))
     r, se = float(ds["temperature_ratio"]), float(ds["temperature_ratio_stderr"])
     gr, ge = float(g["temperature_ratio"]), float(g["temperature_ratio_error"])
     assert abs(r - gr) < 4 * math.hypot(se, ge) + gr / particles, (r, se, gr, ge)
