@@ -9,8 +9,10 @@ code) plus the spatial observables (C_ab(r), d_2, density fields, S(k), a positi
 
 Resolution settings (``[dsmc]`` keys, defaults below, measured in tests/benchmarks/spatial_*):
 ``time_step`` dt (default :data:`DEFAULT_DT_MFT` mean free times tau), ``cell_size`` (default
-:data:`DEFAULT_CELL_MFP` mean free paths lambda = tau <|v|>), ``particles`` (simulated; default
-:data:`DEFAULT_PER_CELL` per cell, and at least the scene's real number).  tau is the hard-sphere
+:data:`DEFAULT_CELL_MFP` mean free paths lambda = tau <|v|>, or larger when a given particle
+number would leave fewer than :data:`DEFAULT_PER_CELL` per cell; fixed_rate: r_B),
+``particles`` (simulated; default :data:`DEFAULT_PER_CELL` per cell of the default size, and at
+least the scene's real number).  tau is the hard-sphere
 mean free time at T_b (kinetic.physics.mean_free_time) or the fixed-rate rule's tau_c.
 Each simulated particle stands for ``w = n V / N_sim`` real ones (n the scene's kinetic density).
 """
@@ -97,8 +99,17 @@ def resolve(scene, particles=None, time=None, seed=None) -> Settings:
         real_n = sum(s.number for s in scene.species) / vol
         radius = float(scene.collision_rule.radius if scene.collision_rule.radius is not None
                        else DEFAULT_RADIUS_SPACINGS * real_n ** (-1.0 / d))
-    cell = float(cfg.get("cell_size", DEFAULT_CELL_MFP * mfp if rule == "hard_sphere"
-                         else radius))
+    n_given = particles if particles is not None else cfg.get("particles")
+    if n_given is not None and int(n_given) < 2 * scene.n_species:
+        raise ValueError(f"particles = {n_given}: need at least 2 per species")
+    if "cell_size" in cfg:
+        cell = float(cfg["cell_size"])
+    elif rule == "fixed_rate":
+        cell = radius
+    else:
+        cell = DEFAULT_CELL_MFP * mfp
+        if n_given is not None:   # keep DEFAULT_PER_CELL particles per cell: larger cells
+            cell = max(cell, (DEFAULT_PER_CELL * vol / int(n_given)) ** (1.0 / d))
     cells = np.maximum(1, np.floor(box / cell + 1e-9)).astype(np.int64)
     if np.any(cells < 3):
         raise SceneError(f"dsmc.cell_size = {cell:g}: the box {tuple(box)} holds fewer than 3 "
