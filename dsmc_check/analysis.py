@@ -363,6 +363,8 @@ def _attrs(ds, system, recs, parts, cfg, wall, a, kd):
                                                              axis=0)]),
         "collisions_per_second": float(ncoll_all / sum(r["wall"] for r in recs))
         if rwall > 0 else 0.0,
+        "cpu_seconds_per_replica": json.dumps([round(float(r.get("cpu", 0.0)), 4)
+                                                for r in recs]),
         "interrupted": int(a["interrupted"]),
         "rng": "xoshiro256** state per sampling interval seeded from SeedSequence(seed).spawn "
                "(replica r of several: SeedSequence(seed).spawn(R)[r]); ziggurat normals; "

@@ -376,6 +376,7 @@ def simulate(system: System, t_end: float, sample_interval: float, seed,
     done = 0
     interrupted = False
     wall0 = _time.perf_counter()
+    cpu0 = _time.thread_time()
     try:
         for k in range(n_samples):
             rs = K.seed_state(children[k + 1])
@@ -416,7 +417,8 @@ def simulate(system: System, t_end: float, sample_interval: float, seed,
     bar.update(done * sample_interval, force=True)
     bar.close()
     wall = _time.perf_counter() - wall0
-    return dict(n_done=done, n_planned=n_samples, interrupted=interrupted, wall=wall,
+    cpu = _time.thread_time() - cpu0
+    return dict(n_done=done, n_planned=n_samples, interrupted=interrupted, wall=wall, cpu=cpu,
                 moments=moments[:done], e_coll=e_coll[:done], w4_coll=w4_coll[:done],
                 e_bath=e_bath[:done], n_coll=n_coll[:done], n_cand=n_cand, n_exceed=n_exceed,
                 n_raise=n_raise, gmax_max=gmax_max,

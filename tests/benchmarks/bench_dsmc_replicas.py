@@ -17,6 +17,7 @@ kernels: seconds), so short runs do not reach it.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import time
 
@@ -35,9 +36,11 @@ def measure(scene, particles, t, replicas, seeds):
         walls.append(time.perf_counter() - w0)
         cpu.append(time.process_time() - c0)
         errs.append(float(ds["temperature_ratio_stderr"]))
-        rates.append(float(ds.attrs["collisions_per_second"]))
+        rc = json.loads(ds.attrs["cpu_seconds_per_replica"])
+        rates.append(float(ds.attrs["collisions"]) / sum(rc))
+        cpu.append(max(rc))
     return (float(np.median(walls)), float(np.sqrt(np.mean(np.square(errs)))),
-            float(np.median(rates)), walls)
+            float(np.median(rates)), walls, float(np.median(cpu)))
 
 
 def main():
@@ -60,10 +63,14 @@ def main():
     res = {}
     for r in (1, 2):
         res[r] = measure(scene, a.particles, t, r, range(100 * r, 100 * r + a.repeats))
-        w, e, rate, walls = res[r]
+        w, e, rate, walls, c = res[r]
         print(f"R = {r}: wall median {w:.2f} s (runs {', '.join(f'{x:.2f}' for x in walls)}), "
-              f"stderr(T1/T2) rms {e:.3g}, per-core throughput {rate:.3g} collisions/s")
+              f"sampling CPU time of the slowest replica {c:.2f} s, stderr(T1/T2) rms {e:.3g}, "
+              f"throughput per CPU second {rate:.3g} collisions/s")
     (w1, e1, *_), (w2, e2, *_) = res[1], res[2]
+    c1, c2 = res[1][4], res[2][4]
+    print(f"CPU-bound estimate (idle cores: wall = CPU time of the slowest replica, start-up "
+          f"{w2 - c2:.1f} s of this run left out): speed-up {2 * c1 / c2:.2f}")
     print(f"time to the error bar of one replica: R=1 {w1:.2f} s, R=2 {w2 * (e2 / e1) ** 2:.2f} s"
           f" (measured errors) -> speed-up {w1 * e1 ** 2 / (w2 * e2 ** 2):.2f}; with the ideal "
           f"error ratio (twice the samples) {2 * w1 / w2:.2f}; error ratio e1/e2 = {e1 / e2:.2f} "
