@@ -192,7 +192,19 @@ def _stream_one(pos, vel, a, t, dt, g, box, kind, sd_wall, amp, omega, alpha_w,
     de = 0.0
     imp = 0.0
     hits = 0
-    for _ in range(MAX_WALL_EVENTS):
+    # fast path: y(t) is concave, so over the step its minimum is at an end point and its
+    # maximum at the apex (if inside the step); away from both walls no root is needed
+    y_end = y + vy * dt - 0.5 * g * dt * dt
+    y_top = y_end if vy <= 0.0 else (y + 0.5 * vy * vy / g if (g > 0.0 and vy < g * dt)
+                                     else max(y, y_end))
+    y_floor = 2.0 * amp if kind == BOTTOM_HARMONIC else 0.0
+    if min(y, y_end) > y_floor and max(y, y_top) < ly:
+        for c in range(d - 1):
+            pos[a, c] += vel[a, c] * dt
+        y = y_end
+        vy = vy - g * dt
+        rem = 0.0
+    for _ in range(MAX_WALL_EVENTS if rem > 0.0 else 0):
         if kind == BOTTOM_HARMONIC:
             sb, fl = harmonic_time(tt, y, vy, g, amp, omega, rem)
             flags[1] += fl
