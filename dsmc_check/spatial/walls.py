@@ -4,7 +4,8 @@ Geometry: the vertical axis is the LAST coordinate (``y`` in 2-D, index ``d - 1`
 are periodic with lengths ``box[k]``.  Gravity ``g >= 0`` acts along ``-y``.  The bottom wall is
 either flat at ``y = 0`` (thermal) or moves as ``Y_w(t) = A (1 + sin(omega t))`` (harmonic: the
 paper's ``A sin(omega t)`` about the mean position ``y = A``, so that every coordinate stays in
-``[0, L_y)`` as the engine's cells require; heights above the wall's mean position are ``y - A``); the top wall at ``y = L_y`` is flat and elastic.
+``[0, L_y)`` as the engine's cells require; heights above the wall's mean position are
+``y - A``); the top wall at ``y = L_y`` is flat and elastic.
 
 Free flight between events is exact (constant acceleration):
 ``y(t + s) = y + v_y s - g s^2 / 2``, ``v_y(t + s) = v_y - g s``, horizontal ``x + v_x s``.
@@ -56,8 +57,8 @@ from .rng import PARALLEL_OPTIONS, block_state
 
 __all__ = ["BOTTOM_THERMAL", "BOTTOM_THERMAL_MASS_BLIND", "BOTTOM_HARMONIC", "HARMONIC_TOL",
            "HARMONIC_MAXIT", "MAX_WALL_EVENTS", "floor_time", "ceiling_time", "harmonic_time",
-           "wall_position", "wall_params", "params_from_scene", "stream_walls", "check_inside", "mechanical_energy",
-           "BLOCK"]
+           "wall_position", "wall_params", "params_from_scene", "stream_walls", "check_inside",
+           "mechanical_energy", "BLOCK"]
 
 #: bottom-wall kinds (integer codes passed to the kernels)
 BOTTOM_THERMAL = 0

@@ -16,8 +16,8 @@ from ..errors import SceneError
 from .checks import check_keys, check_number, field_error, get_number
 
 __all__ = ["Wall", "Space", "CollisionRule", "parse_space", "parse_collision_rule",
-           "space_to_dict", "rule_to_dict", "check_walls_bath", "SPACE_KEYS", "WALL_KEYS", "RULE_KEYS",
-           "BOUNDARIES", "WALL_KINDS", "RULES"]
+           "space_to_dict", "rule_to_dict", "check_walls_bath", "SPACE_KEYS", "WALL_KEYS",
+           "RULE_KEYS", "BOUNDARIES", "WALL_KINDS", "RULES"]
 
 SPACE_KEYS = ("box", "boundaries", "gravity", "bottom_wall", "top_wall")
 WALL_KEYS = ("kind", "temperature", "amplitude", "frequency", "restitution", "mass_aware")

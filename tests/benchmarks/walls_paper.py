@@ -22,7 +22,6 @@ import os
 import sys
 import time
 
-import numpy as np
 
 os.environ.setdefault("NUMBA_CACHE_DIR", "/tmp/nbcache")
 

@@ -17,7 +17,6 @@ ratios measured in one run, not absolute numbers across runs).
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import time
 
