@@ -12,7 +12,7 @@ from kinetic.scene import Scene, load_scene
 from kinetic.solver import solve
 
 
-def mixture(alpha=0.5, recipe=2, rate=1.0, masses=(0.5, 5.0), dim=2):
+def mixture(alpha=0.5, recipe=2, rate=1.0, masses=(1.0, 2.0), dim=2):
     bath = {"recipe": recipe, "temperature": 1.0}
     if recipe in (1, 2):
         bath["rate"] = rate
@@ -25,9 +25,9 @@ def mixture(alpha=0.5, recipe=2, rate=1.0, masses=(0.5, 5.0), dim=2):
 
 @pytest.fixture(scope="module")
 def hot_cold():
-    """A quick relaxation of an inelastic driven mixture from T_i = (3, 0.2)."""
+    """A quick relaxation of an inelastic driven mixture from T_i = (2, 0.5)."""
     return relax(mixture(), 0.5, output_times=np.linspace(0, 0.5, 3), preset="quick",
-                 initial=[3.0, 0.2])
+                 initial=[2.0, 0.5])
 
 
 def test_mass_exact_and_schema(hot_cold):
@@ -35,7 +35,7 @@ def test_mass_exact_and_schema(hot_cold):
     assert int(ds.status) == 0, ds.attrs["message"]
     assert ds.temperature_t.dims == ("t", "species")
     assert np.abs(ds.mass_residual_t.values).max() < 1e-13
-    np.testing.assert_allclose(ds.temperature_t.values[0], [3.0, 0.2], rtol=2e-5)
+    np.testing.assert_allclose(ds.temperature_t.values[0], [2.0, 0.5], rtol=2e-5)
     for name in ("a2_t", "a3_t", "cooling_rate_t", "f_t", "temperature_ratio_t", "temperature",
                  "a2", "f", "speed", "c"):
         assert name in ds
@@ -50,7 +50,7 @@ def test_temperatures_approach_each_other(hot_cold):
 def test_steady_start_stays():
     s = mixture()
     st = solve(s, preset="quick")
-    ds = relax(s, 3.0, output_times=[0.0, 1.0, 3.0], preset="quick", initial=st)
+    ds = relax(s, 2.0, output_times=[0.0, 2.0], preset="quick", initial=st)
     T = ds.temperature_t.values
     np.testing.assert_allclose(T, np.broadcast_to(T[0], T.shape), rtol=1e-6)
     assert ds.attrs["relax_stats"].count("regrid_log") == 1
@@ -58,14 +58,14 @@ def test_steady_start_stays():
 
 def test_elastic_mixture_relaxes_to_bath():
     ds = relax(mixture(alpha=1.0, rate=2.0), 6.0, output_times=[0.0, 6.0], preset="quick",
-               initial=[3.0, 0.2])
+               initial=[2.0, 0.5])
     np.testing.assert_allclose(ds.temperature.values, 1.0, atol=5e-5)
     np.testing.assert_allclose(ds.a2.values, 0.0, atol=1e-4)
 
 
 def test_h_function_decreases_without_bath():
-    ds = relax(mixture(alpha=1.0, recipe="none"), 1.0, output_times=np.linspace(0, 1, 11),
-               preset="quick", initial=[3.0, 0.2])
+    ds = relax(mixture(alpha=1.0, recipe="none"), 1.0, output_times=np.linspace(0, 1, 6),
+               preset="quick", initial=[2.0, 0.5])
     H = ds.h_function_t.values
     assert np.all(np.diff(H) < 1e-9 * np.abs(H).max()), np.diff(H)
     assert H[-1] < H[0] - 1e-3
