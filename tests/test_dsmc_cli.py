@@ -68,6 +68,7 @@ def test_ok_run_exits_0(monkeypatch, capsys):
 ])
 def test_bad_input_exits_2_before_work(monkeypatch, capsys, args, match):
     import re
+    monkeypatch.setenv("KINETIC_MAX_MEMORY", "2G")  # the same answer on a machine of any size
     if "burn_in" not in match and "memory" not in match:
         _no_work(monkeypatch)
     assert main(["run", "paper_default", "--no-progress", *args]) == 2

@@ -168,8 +168,10 @@ def test_burn_in_longer_than_the_run_is_refused_before_work(monkeypatch):
         H.run(scene, particles=200, time=10.0, progress=False)
 
 
-def test_huge_requests_are_refused_before_work():
+def test_huge_requests_are_refused_before_work(monkeypatch):
     from kinetic.limits import ResourceError
+
+    monkeypatch.setenv("KINETIC_MAX_MEMORY", "2G")  # the same answer on a machine of any size
 
     scene = load_scene("paper_default")
     with pytest.raises(ResourceError, match="GiB"):
