@@ -29,8 +29,11 @@ import time as _time
 import numpy as np
 from numba import njit
 
+from kinetic.progress import Bar
+
 from . import homogeneous as H
 from . import kernels as K
+from .sampling import MAJORANT_SIGMAS, initial_temperatures
 
 __all__ = ["run", "fixed_rate_loop", "rule_collision_time"]
 
@@ -108,7 +111,7 @@ def rule_collision_time(scene) -> float:
 def _majorant(system, temps):
     m = system.masses
     s = temps / m
-    return H.MAJORANT_SIGMAS * np.sqrt(s + s.max())
+    return MAJORANT_SIGMAS * np.sqrt(s + s.max())
 
 
 def simulate(system, tau_c, t_end, sample_interval, seed, t_init, progress=False):
@@ -151,7 +154,7 @@ def simulate(system, tau_c, t_end, sample_interval, seed, t_init, progress=False
     cand = np.zeros(1, dtype=np.int64)
     shift = np.zeros((ns, d))          # bath-frame moments
     exc = np.zeros(1, dtype=np.int64)
-    bar = H._Progress(t_end, progress)
+    bar = Bar(t_end, progress, label="dsmc ")
     t, done, interrupted = 0.0, 0, False
     wall0 = _time.perf_counter()
     try:
@@ -212,7 +215,7 @@ def run(scene, particles=None, time=None, seed=None, progress=None, collision_ti
         progress = sys.stderr.isatty()
     system = H.system_from_scene(scene, particles)
     wall0 = _time.perf_counter()
-    rec = simulate(system, tau_c, t_total, dt, seed, H._initial_temperatures(scene), progress)
+    rec = simulate(system, tau_c, t_total, dt, seed, initial_temperatures(scene), progress)
     wall = _time.perf_counter() - wall0
     ds = homogeneous_dataset(scene, system, rec, dict(particles=particles, time=t_total,
                                                       seed=seed, sample_interval=dt,

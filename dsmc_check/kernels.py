@@ -20,7 +20,10 @@ Doornik's 2005 correction); its tables are explicit arguments built by :func:`zi
 (Measured on the 2-core development machine: drawing the numbers inside the kernel is about 4x
 cheaper than pre-drawing numpy arrays, which cost more than the collisions themselves.)
 All kernels and their callees live in this module (numba's cache does not track callees in other
-modules).
+modules).  The module is longer than 400 lines because of that rule, and ``event_loop`` is longer
+than 80 lines because it keeps the generator state and the pair bookkeeping in local variables
+(registers) through the whole loop; split into calls, the state would round-trip through
+memory on every candidate.
 """
 from __future__ import annotations
 
@@ -29,7 +32,7 @@ import math
 import numpy as np
 from numba import njit
 
-#: The one set of JIT options of the package (DESIGN.md: cache, numpy error model, no fastmath).
+#: The one set of JIT options of the package (cache, numpy error model, no fastmath).
 JIT_OPTIONS = dict(cache=True, error_model="numpy", nogil=True)
 #: The same options plus numba-IR inlining, for the small per-event helpers.  Without it, a helper
 #: that LLVM declines to inline is called with reference-counted array arguments (two atomic
@@ -384,10 +387,6 @@ def event_loop(t, t_end, state, offsets, masses, beta, var, diff, sqvar, drift, 
     temperatures or forces, ``general``, as :func:`ou_advance_general`) for every candidate;
     when no species has a bath (free flight between collisions) nothing is advanced and no
     noise is drawn.
-    (Measured and not kept: an early rejection that skips the bath noise when
-    ``U g_max >= |e_a v_a - e_b v_b| + 9 S``, S the noise standard deviation, rejected only about
-    half of the candidates on the default scene, because particles touched less often carry
-    more noise, and was slower than drawing the noise, its 50/50 branch being mispredicted.)
 
     Speed (per candidate, 2-core Xeon development machine): the xoshiro256** state is held in
     local variables (registers) inside the loop and written back to ``rs`` at the end (the same

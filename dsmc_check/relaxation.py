@@ -17,7 +17,8 @@ import time
 
 import numpy as np
 
-from . import homogeneous as H
+from .sampling import simulate
+from .system import system_from_scene
 
 __all__ = ["relax_dsmc"]
 
@@ -46,14 +47,14 @@ def relax_dsmc(scene, t_end, sample_interval, seeds=8, particles=4000, initial=N
     if int(seeds) < 2:
         raise ValueError(f"seeds = {seeds!r}: need at least 2 for an error")
     T0 = _initial_temperatures(scene, initial)
-    system = H.system_from_scene(scene, int(particles))
+    system = system_from_scene(scene, int(particles))
     d = scene.dimension
     children = np.random.SeedSequence(base_seed).spawn(int(seeds))
     wall = time.perf_counter()
     series, interrupted = [], False
     for child in children:
         seed = int(child.generate_state(1)[0])
-        rec = H.simulate(system, float(t_end), float(sample_interval), seed, T0)
+        rec = simulate(system, float(t_end), float(sample_interval), seed, T0)
         if rec["interrupted"]:
             interrupted = True
             break

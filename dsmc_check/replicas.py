@@ -73,14 +73,14 @@ def _worker_init():
 
 
 def _simulate(args):
-    from .homogeneous import simulate
+    from .sampling import simulate
     system, t_end, dt, seed, t_init, progress, edges = args
     return simulate(system, t_end, dt, seed, t_init, progress=progress, edges=edges)
 
 
 def run_replicas(system, t_end, dt, seed, t_init, replicas: int, progress: bool):
     """Records of ``replicas`` independent runs (:func:`dsmc_check.homogeneous.simulate`)."""
-    from .homogeneous import histogram_edges, simulate
+    from .sampling import histogram_edges, simulate
 
     if replicas == 1:
         return [simulate(system, t_end, dt, seed, t_init, progress=progress)]

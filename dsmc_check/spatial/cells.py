@@ -7,7 +7,6 @@ particles of cell ``c`` are ``start[c]:start[c+1]`` and contiguous in memory.
 """
 from __future__ import annotations
 
-import numpy as np
 from numba import njit, prange
 
 from .rng import JIT_OPTIONS, PARALLEL_OPTIONS
