@@ -33,7 +33,7 @@ import xarray as xr
 from .api import solve_or_fail
 from .methods import METHODS, applicable
 
-__all__ = ["COMMON", "compare", "stack_methods", "format_table", "uncertainty"]
+__all__ = ["COMMON", "compare", "stack_methods", "stack_arrays", "format_table", "uncertainty"]
 
 COMMON = ("temperature", "temperature_ratio", "a2", "a3", "cooling_rate")
 STACK_DIMS = {"species", "c_bin", "w_bin", "c_tail"}
@@ -49,15 +49,64 @@ def uncertainty(ds: xr.Dataset, name: str) -> np.ndarray:
     return np.full(shape, np.nan)
 
 
+def _var_names(results: dict) -> list:
+    names: list[str] = []
+    for ds in results.values():
+        for v in ds.data_vars:
+            if v not in names and v not in _SCENE_VARS:
+                names.append(v)
+    return names
+
+
+def _stacked(v: str, proto) -> bool:
+    return set(proto.dims) <= STACK_DIMS and not (v.endswith("_stderr") and v[:-7] in COMMON)
+
+
+def stack_arrays(results: dict) -> dict:
+    """The stacking of :func:`stack_methods` on plain arrays: ``{name: (dims, values, attrs)}``
+    with a leading ``method`` dimension (order of ``results``) for every variable whose dims are
+    among species/c_bin/w_bin/c_tail (nan, or -1 for integer counts, or status failed, where a
+    method lacks it), then the harmonised ``<name>_stderr`` of :data:`COMMON`."""
+    from .dataset import STATUS_FAILED
+
+    methods = list(results)
+    out = {}
+    for v in _var_names(results):
+        proto = next(ds[v] for ds in results.values() if v in ds)
+        if not _stacked(v, proto):
+            continue
+        integer = np.issubdtype(proto.dtype, np.integer)
+        fill = -1 if integer else np.nan
+        arrs = []
+        for m in methods:
+            ds = results[m]
+            if v in ds and ds[v].dims == proto.dims:
+                arrs.append(np.asarray(ds[v].values))
+            elif v == "status":
+                arrs.append(np.asarray(STATUS_FAILED, dtype=proto.dtype))
+            else:
+                arrs.append(np.full(proto.shape, fill, dtype=proto.dtype if integer else float))
+        out[v] = (("method",) + proto.dims, np.stack(arrs), dict(proto.attrs))
+    for v in COMMON:
+        if v in out:
+            dims, vals = out[v][0], out[v][1]
+            se = np.stack([np.broadcast_to(uncertainty(results[m], v), vals.shape[1:])
+                           for m in methods])
+            out[f"{v}_stderr"] = (dims, se, {"comment": "one-sigma uncertainty per method; "
+                                             "see global attribute stderr_source"})
+    return out
+
+
 def stack_methods(results: dict) -> xr.Dataset:
     """Combine single-method datasets ``{method: ds}`` into one with a ``method`` dimension.
 
     Variables with dims among species/c_bin/w_bin/c_tail are stacked (nan, or -1 for integer
-    counts, where a method lacks them); uncertainties are harmonised into ``<name>_stderr``
-    (module docstring); other variables (``f`` on nodes, DSMC time series) are kept as they are
-    from the first method providing them, with an attribute ``method`` naming it.
+    counts, where a method lacks them; :func:`stack_arrays`); uncertainties are harmonised into
+    ``<name>_stderr`` (module docstring); other variables (``f`` on nodes, DSMC time series)
+    are kept as they are from the first method providing them, with an attribute ``method``
+    naming it.
     """
-    from .dataset import STATUS_FAILED, set_var
+    from .dataset import set_var
 
     methods = list(results)
     first = next(iter(results.values()))
@@ -71,42 +120,23 @@ def stack_methods(results: dict) -> xr.Dataset:
     for v in _SCENE_VARS:
         if v in first:
             out[v] = first[v]
-    names: list[str] = []
-    for ds in results.values():
-        for v in ds.data_vars:
-            if v in names or v in _SCENE_VARS:
-                continue
-            names.append(v)
-    for v in names:
-        src = [ds[v] for ds in results.values() if v in ds]
-        proto = src[0]
-        if set(proto.dims) <= STACK_DIMS and not (v.endswith("_stderr") and v[:-7] in COMMON):
-            integer = np.issubdtype(proto.dtype, np.integer)
-            fill = -1 if integer else np.nan
-            arrs = []
-            for m in methods:
-                ds = results[m]
-                if v in ds and ds[v].dims == proto.dims:
-                    arrs.append(np.asarray(ds[v].values))
-                elif v == "status":
-                    arrs.append(np.asarray(STATUS_FAILED, dtype=proto.dtype))
-                else:
-                    arrs.append(np.full(proto.shape, fill, dtype=proto.dtype if integer
-                                        else float))
-            out[v] = (("method",) + proto.dims, np.stack(arrs))
-            out[v].attrs = dict(proto.attrs)
-        elif not (v.endswith("_stderr") and v[:-7] in COMMON):
+    arrays = stack_arrays(results)
+    for v in _var_names(results):
+        if v.endswith("_stderr") and v[:-7] in COMMON:
+            continue
+        if v in arrays:
+            dims, vals, attrs = arrays[v]
+            out[v] = (dims, vals)
+            out[v].attrs = attrs
+        else:
+            proto = next(ds[v] for ds in results.values() if v in ds)
             owner = next(m for m in methods if v in results[m])
             out[v] = proto
             out[v].attrs = dict(proto.attrs, method=owner)
     for v in COMMON:
-        if v not in out:
-            continue
-        dims = out[v].dims
-        se = np.stack([np.broadcast_to(uncertainty(results[m], v), out[v].shape[1:])
-                       for m in methods])
-        set_var(out, f"{v}_stderr", dims, se, comment="one-sigma uncertainty per method; "
-                "see global attribute stderr_source")
+        if f"{v}_stderr" in arrays:
+            dims, se, attrs = arrays[f"{v}_stderr"]
+            set_var(out, f"{v}_stderr", dims, se, **attrs)
     out.attrs.update({k: val for k, val in first.attrs.items()
                       if k not in ("method", "message")})
     out.attrs["method"] = "compare"

@@ -96,10 +96,11 @@ def run_task(task: dict) -> dict:
     ``threads``, ``path`` (point file), ``attrs`` (extra global attributes, str/int/float).
     Continuation: ``start_states`` and ``start_step`` (neighbours' solutions, see
     :mod:`kinetic.sweep.continuation`) give the start; with ``continuation`` the summary
-    carries this point's own ``state`` for its neighbours.
+    carries this point's own ``state`` for its neighbours; with ``return_dataset`` the dataset
+    itself (so that the sweep assembles without reading the point file back).
     Any exception inside the computation is recorded in the point file as a failure (status 2,
     message with the exception) -- the sweep goes on.  Returns {index, method, status, message,
-    wall_time, path} (and ``state``).
+    wall_time, path} (and ``state``, ``dataset``).
     """
     import numpy as np
 
@@ -127,6 +128,8 @@ def run_task(task: dict) -> dict:
     if task.get("continuation"):
         from .sweep.continuation import state_of
         out["state"] = state_of(ds, scene)
+    if task.get("return_dataset"):
+        out["dataset"] = ds
     return out
 
 

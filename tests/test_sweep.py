@@ -17,8 +17,8 @@ from kinetic.closure import closure_temperatures
 from kinetic.dataset import open_dataset
 from kinetic.engines import PoolEngine, SerialEngine, cpu_count
 from kinetic.scene import SceneError, load_scene
-from kinetic.sweep import (builtin_sweeps, load_sweep, point_seed, run_sweep, sweep_from_dict,
-                           work_folder)
+from kinetic.sweep import (builtin_sweeps, load_sweep, make_tasks, point_seed, run_sweep,
+                           sweep_from_dict, work_folder)
 
 CLOSURE_SWEEP = {
     "name": "t_closure", "scene": "paper_fig2", "methods": ["closure"], "seed": 5,
@@ -265,3 +265,191 @@ def test_dask_local_cluster_identical_to_serial(tmp_path):
 def test_dask_local_cluster_processes_identical_to_serial(tmp_path):
     """The same with worker processes (the nanny spawns them), as users run it."""
     _dask_vs_serial(tmp_path, processes=True)
+
+
+# ------------------------------------------------------------------ continuation (issue 17)
+CONT_SWEEP = {"name": "t_cont", "scene": "paper_fig2", "methods": ["grid"], "preset": "draft",
+              "axes": [{"path": "mass_ratio", "values": [0.5]},
+                       {"path": "collisions.restitution", "values": [0.5, 0.6, 0.7, 0.8]}]}
+
+
+def test_continuation_tree_is_fixed_and_local():
+    """Every point's parent is an index neighbour, every chain reaches the root, the root is
+    the centre of the index grid; the tree does not depend on engines or timing."""
+    from kinetic.sweep.schedule import parents
+    sw = load_sweep("paper_fig2_sweep")
+    root, par = parents(sw)
+    assert sw.point_values(root) == {"mass_ratio": 0.3, "restitution": 0.5}
+    assert len(par) == sw.n_points - 1
+    for i, p in par.items():
+        a, b = np.unravel_index(i, sw.shape), np.unravel_index(p, sw.shape)
+        assert sum(abs(x - y) for x, y in zip(a, b)) == 1
+        seen = {i}
+        while p != root:
+            assert p not in seen
+            seen.add(p)
+            p = par[p]
+    assert parents(sw) == (root, par)
+
+
+def test_schedule_releases_children_after_parents():
+    from kinetic.sweep.schedule import Schedule
+    sw = sweep_from_dict(CONT_SWEEP)
+    tasks = make_tasks(sw, Path("/nonexistent"))
+    feed = Schedule(sw, tasks, tasks)
+    first = feed.take(4)
+    assert [t["index"] for t in first] == [1] and "start_states" not in first[0]
+    assert first[0]["attrs"]["sweep_start"].startswith("cold")
+    state = {"c": [[0.5, 1.5]] * 2, "log_f": [[0.0, -1.0]] * 2, "temperature": [1.0, 1.0],
+             "closure_temperature": [1.0, 1.0], "dimension": 2, "model": None}
+    feed.done(first[0], {"state": state, "status": 0}, None)
+    nxt = feed.take(4)
+    assert sorted(t["index"] for t in nxt) == [0, 2]
+    assert all(t["start_states"] == [state] for t in nxt)
+    feed.done(next(t for t in nxt if t["index"] == 2), {"state": state}, None)
+    third = feed.take(4)     # point 3 extrapolates from 2 and 1 (secant, equal spacing)
+    assert [t["index"] for t in third] == [3] and third[0]["start_step"] == pytest.approx(1.0)
+
+
+def test_continuation_agrees_with_cold_starts(tmp_path):
+    """A small grid sweep with and without continuation: equal within the reported errors,
+    the continued points record their start, and they need fewer operator evaluations."""
+    sw = sweep_from_dict(CONT_SWEEP)
+    cold, _ = run_sweep(sw, tmp_path / "cold.nc", engine=SerialEngine(1), progress=False,
+                        continuation=False)
+    warm, summ = run_sweep(sw, tmp_path / "warm.nc", engine=SerialEngine(1), progress=False)
+    assert summ.continuation and "continuation" in str(summ)
+    assert np.all(warm.status.values == 0) and np.all(cold.status.values == 0)
+    for v in ("temperature", "temperature_ratio", "a2", "a3"):
+        diff = np.abs(warm[v].values - cold[v].values)
+        assert np.all(diff <= cold[f"{v}_error"].values + 1e-9), v
+    starts = [open_dataset(f).attrs["sweep_start"] for f in
+              sorted(work_folder(tmp_path / "warm.nc").glob("p*-grid-*.nc"))]
+    assert starts[1].startswith("cold") and starts[0] == "point 1" and "extrapolated" in starts[3]
+    assert warm.iterations.values.sum() < cold.iterations.values.sum()
+
+
+def test_continuation_resume_reads_finished_neighbours(tmp_path):
+    """A resumed sweep starts the missing points from the finished ones' point files, and
+    gives the same numbers as the uninterrupted sweep."""
+    sw = sweep_from_dict(CONT_SWEEP)
+    out = tmp_path / "r.nc"
+    full, _ = run_sweep(sw, out, engine=SerialEngine(1), progress=False)
+    for f in work_folder(out).glob("p0000[23]-grid-*.nc"):
+        f.unlink()
+    again, summ = run_sweep(sw, out, engine=SerialEngine(1), progress=False)
+    assert (summ.done, summ.skipped) == (2, 2)
+    np.testing.assert_array_equal(again.temperature.values, full.temperature.values)
+
+
+# ------------------------------------------------------------------ bad input (issue 12)
+def test_cli_sweep_without_argument_is_refused(capsys):
+    assert main(["sweep"]) == 2
+    err = capsys.readouterr().err
+    assert "give a sweep TOML file" in err and "Traceback" not in err
+
+
+def test_missing_species_axis_is_one_line_error(tmp_path, capsys):
+    d = {**CLOSURE_SWEEP, "axes": [{"path": "species[3].mass", "values": [1.0, 2.0]}]}
+    with pytest.raises(SceneError, match=r"species\[3\]"):
+        sweep_from_dict(d)
+    p = _write(tmp_path, """
+        scene = "paper_fig2"
+        [[axes]]
+        path = "species[3].mass"
+        values = [1.0, 2.0]
+        """)
+    assert main(["sweep", str(p), "-o", str(tmp_path / "o.nc")]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1 and "species" in err
+
+
+def test_fractional_num_is_refused():
+    d = {**CLOSURE_SWEEP, "axes": [{"path": "collisions.restitution", "start": 0.1,
+                                    "stop": 1.0, "num": 2.7}]}
+    with pytest.raises(SceneError, match=r"num = 2\.7.*whole number"):
+        sweep_from_dict(d)
+
+
+def test_huge_sweep_refused_quickly_with_override_hint(tmp_path, capsys):
+    d = {**CLOSURE_SWEEP, "axes": [{"path": "collisions.restitution", "start": 0.1,
+                                    "stop": 1.0, "num": 10000},
+                                   {"path": "bath.rate", "start": 0.1, "stop": 1.0,
+                                    "num": 10000}]}
+    t0 = time.perf_counter()
+    with pytest.raises(SceneError, match=r"1e\+08 points.*--max-points 100000000"):
+        sweep_from_dict(d)
+    assert time.perf_counter() - t0 < 1.0
+    small = {**CLOSURE_SWEEP, "max_points": 10}
+    with pytest.raises(SceneError, match="limit of 10 points"):
+        sweep_from_dict(small)
+    assert sweep_from_dict(small, max_points=20).n_points == 20
+    p = _write(tmp_path, """
+        scene = "paper_fig2"
+        [[axes]]
+        path = "collisions.restitution"
+        start = 0.1
+        stop = 1.0
+        num = 100000000
+        """)
+    t0 = time.perf_counter()
+    assert main(["sweep", str(p), "-o", str(tmp_path / "o.nc")]) == 2
+    assert time.perf_counter() - t0 < 5.0
+    assert "--max-points" in capsys.readouterr().err
+
+
+def test_stale_temporaries_in_work_folder_removed(tmp_path):
+    sw = sweep_from_dict({**CLOSURE_SWEEP, "axes": [{"path": "collisions.restitution",
+                                                      "values": [0.5]}]})
+    folder = work_folder(tmp_path / "s.nc")
+    folder.mkdir()
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    stale = folder / f"p00007-closure-0123456789ab.nc.tmp{dead.pid}-x1"
+    old_style = folder / "p00008-grid-0123456789ab.nc.tmpabc"
+    live = folder / f"p00009-grid-0123456789ab.nc.tmp{os.getpid()}-y2"
+    for f in (stale, old_style, live):
+        f.write_text("partial")
+    run_sweep(sw, tmp_path / "s.nc", engine=SerialEngine(1), progress=False)
+    assert not stale.exists() and not old_style.exists() and live.exists()
+
+
+def _children(pid):
+    psutil = pytest.importorskip("psutil")
+    try:
+        return psutil.Process(pid).children(recursive=True)
+    except psutil.NoSuchProcess:
+        return []
+
+
+def test_pool_workers_die_with_their_parent(tmp_path):
+    """SIGKILL only the main process of a running `kinetic sweep`: its pool workers exit
+    within a few seconds instead of computing on."""
+    psutil = pytest.importorskip("psutil")
+    p = _write(tmp_path, KILL_SWEEP)
+    env = dict(os.environ, NUMBA_CACHE_DIR=os.environ.get("NUMBA_CACHE_DIR",
+                                                          "/tmp/numba_cache"))
+    proc = subprocess.Popen([sys.executable, "-m", "kinetic", "sweep", str(p), "-o",
+                             str(tmp_path / "k.nc"), "--workers", "2", "--no-progress"],
+                            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    kids = []
+    try:
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < 60 and proc.poll() is None:
+            kids = [k for k in _children(proc.pid) if "resource_tracker" not in
+                    " ".join(k.cmdline())]
+            if len(kids) >= 1 and time.monotonic() - t0 > 3:
+                break
+            time.sleep(0.1)
+        assert kids, "the sweep should have started pool workers"
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait()
+        gone, alive = psutil.wait_procs(kids, timeout=10)
+        assert not alive, f"workers still running after their parent died: {alive}"
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+        for k in kids:
+            with __import__("contextlib").suppress(psutil.NoSuchProcess):
+                k.kill()

@@ -1,11 +1,10 @@
 """Assembly of a sweep's point results into one dataset with the sweep axes as coordinates.
 
-Every point's methods are stacked by :func:`kinetic.compare.stack_methods` (``method``
-dimension, fills for what a method lacks, uncertainties harmonised into ``<name>_stderr``);
-the points are then concatenated and reshaped onto the sweep axes.  Kept: the variables whose
-other dims are among species/c_bin/w_bin/c_tail (not the comparison's ``_z`` and
-``_closure_deviation``), ``status`` and ``message`` per point and method, the species' scene
-parameters per point and ``point_seed``.
+Each point's methods are stacked as :func:`kinetic.compare.stack_methods` stacks them (the
+same code, :func:`kinetic.compare.stack_arrays`: ``method`` dimension, fills for what a method
+lacks, uncertainties harmonised into ``<name>_stderr``); the points are laid out on the sweep
+axes, with ``status`` and ``message`` per point and method, the species' scene parameters per
+point and ``point_seed``.
 """
 from __future__ import annotations
 
@@ -22,26 +21,9 @@ _SCENE_VARS = {"mass": "masses", "diameter": "diameters", "density": "densities"
                "concentration": "concentrations"}
 
 
-def _point(sw, i, found: dict):
-    """Point ``i`` stacked over the sweep's methods (a missing result counts as failed)."""
-    from ..api import failed_dataset
-    from ..compare import COMMON, STACK_DIMS, stack_methods
-    missing = [m for m in sw.methods if m not in found]
-    scene = sw.point_scene(i) if missing else None
-    dss = {m: found[m] if m in found else failed_dataset(scene, m, "not computed")
-           for m in sw.methods}
-    st = stack_methods(dss)
-    drop = {f"{v}_{s}" for v in COMMON for s in ("z", "closure_deviation")} | set(_SCENE_VARS)
-    keep = [v for v in st.data_vars if v not in drop and set(st[v].dims) <= STACK_DIMS | {"method"}]
-    st = st[keep]
-    st["message"] = ("method", [str(dss[m].attrs.get("message", "")) for m in sw.methods])
-    return st
-
-
-def assemble(sw: Sweep, tasks: list, results: dict | None = None) -> xr.Dataset:
-    """One dataset of the results of ``tasks``: ``results[(index, method)]`` (datasets in
-    memory) or else the task's point file (missing ones count as failed, "not computed")."""
-    from ..dataset import STATUS_FAILED, open_dataset, provenance, set_var
+def _load(tasks, results) -> dict:
+    """index -> {method: dataset} from ``results`` or the point files (unreadable: left out)."""
+    from ..dataset import open_dataset
     found: dict = {}
     for t in tasks:
         ds = (results or {}).get((t["index"], t["method"]))
@@ -50,39 +32,75 @@ def assemble(sw: Sweep, tasks: list, results: dict | None = None) -> xr.Dataset:
         except (OSError, ValueError, KeyError):
             continue
         found.setdefault(t["index"], {})[t["method"]] = ds
-    points = [_point(sw, i, found.get(i, {})) for i in range(sw.n_points)]
-    names = list(dict.fromkeys(v for p in points for v in p.data_vars))
-    fill = {v: STATUS_FAILED if v == "status" else -1 if np.issubdtype(
-        next(p[v].dtype for p in points if v in p), np.integer) else np.nan for v in names}
-    fill["message"] = "not computed"
-    stack = xr.concat(points, dim="point", data_vars="all", coords="minimal", compat="override",
-                      join="outer", fill_value=fill)
-    multi, shape = len(sw.methods) > 1, sw.shape
+    return found
+
+
+def _fill(values, methods, P, fills: dict) -> dict:
+    """name -> (dims, array(method, point, ...), attrs) from per-point stacks, pre-filled."""
+    from ..dataset import STATUS_FAILED
+    out: dict = {}
+    for i, (present, arrays) in values.items():
+        for v, (dims, vals, attrs) in arrays.items():
+            if v not in out:
+                fill = STATUS_FAILED if v == "status" else fills.get(vals.dtype.kind, np.nan)
+                dtype = vals.dtype if vals.dtype.kind in "iu" else float
+                out[v] = (dims, np.full((len(methods), P) + vals.shape[1:], fill, dtype), attrs)
+            if out[v][1].shape[2:] == vals.shape[1:]:
+                out[v][1][[methods.index(m) for m in present], i] = vals
+    return out
+
+
+def assemble(sw: Sweep, tasks: list, results: dict | None = None) -> xr.Dataset:
+    """One dataset of the results of ``tasks``: ``results[(index, method)]`` (datasets in
+    memory) or else the task's point file (missing ones count as failed, "not computed")."""
+    from ..compare import COMMON, stack_arrays
+    from ..dataset import STATUS_FAILED, provenance, set_var
+    methods, P, shape = list(sw.methods), sw.n_points, sw.shape
+    found = _load(tasks, results)
+    data = _fill({i: (list(f), stack_arrays(f)) for i, f in found.items()}, methods, P,
+                 {"i": -1, "u": -1})
+    data = dict(sorted(data.items(), key=lambda kv: kv[0].endswith("_stderr")
+                       and kv[0][:-7] in COMMON))   # stable: the harmonised errors last
+    status = data.pop("status", (None, np.full((len(methods), P), STATUS_FAILED)))[1]
+    data["status"] = (("method",), status, {})
+    message = np.array([[str(found.get(i, {})[m].attrs.get("message", "")) if m in found.get(
+        i, {}) else "not computed" for i in range(P)] for m in methods])
     pdims = ("point",) if sw.mode == "list" else tuple(a.name for a in sw.axes)
-    out = xr.Dataset(coords={c: stack[c] for c in stack.coords
-                             if not {"method", "point"} & set(stack[c].dims)})
+    out = xr.Dataset()
+    coord_src = [ds for f in found.values() for ds in f.values()]
+    for c in ("c_bin", "w_bin", "c_tail", "c_bin_bounds", "w_bin_bounds"):
+        src = next((ds[c] for ds in coord_src if c in ds.coords), None)
+        if src is not None:
+            out.coords[c] = src
+    out.coords["species"] = ("species", list(sw.base.names),
+                             {"long_name": "species name", "units": "1"})
+    multi = len(methods) > 1
     if multi:
-        out.coords["method"] = stack["method"]
+        out.coords["method"] = ("method", methods, {"long_name": "computation method",
+                                                    "units": "1"})
     if sw.mode == "list":
-        out.coords["point"] = ("point", np.arange(sw.n_points), {"long_name": "sweep point index",
-                                                                   "units": "1"})
+        out.coords["point"] = ("point", np.arange(P), {"long_name": "sweep point index",
+                                                       "units": "1"})
     for a in sw.axes:
         out.coords[a.name] = (pdims[0] if sw.mode == "list" else a.name, np.asarray(a.values),
                               {"long_name": a.long_name, "units": a.units, "path": a.path})
-    for v in names:
-        var = stack[v].transpose("method", "point", ...)
-        arr = var.values.reshape((len(sw.methods),) + shape + var.shape[2:])
-        dims = ("method",) + pdims + var.dims[2:]
-        arr, dims = (arr, dims) if multi else (arr[0], dims[1:])
-        set_var(out, v, dims, arr.astype(str) if v == "message" else arr, **var.attrs)
-    scenes = [sw.point_scene(i) for i in range(sw.n_points)]
+
+    def put(name, dims, arr, attrs):
+        arr = arr.reshape((len(methods),) + shape + arr.shape[2:])
+        dims = ("method",) + pdims + tuple(dims[1:])
+        set_var(out, name, dims[int(not multi):], arr if multi else arr[0], **attrs)
+
+    for v, (dims, arr, attrs) in data.items():
+        put(v, dims, arr, attrs)
+    put("message", ("method",), message, {"long_name": "solver message", "units": "1"})
+    scenes = [sw.point_scene(i) for i in range(P)]
     for name, prop in _SCENE_VARS.items():
         arr = np.array([getattr(s, prop) for s in scenes])
         set_var(out, name, pdims + ("species",), arr.reshape(shape + arr.shape[1:]))
-    set_var(out, "point_seed", pdims, np.array([point_seed(sw.seed, i) for i in range(
-        sw.n_points)], dtype=np.int64).reshape(shape),
-        long_name="per-point seed (SeedSequence(sweep seed, spawn_key=(index,)))")
-    out.attrs.update(_attrs(sw, stack["status"].values))
+    set_var(out, "point_seed", pdims, np.array([point_seed(sw.seed, i) for i in range(P)],
+                                               dtype=np.int64).reshape(shape),
+            long_name="per-point seed (SeedSequence(sweep seed, spawn_key=(index,)))")
+    out.attrs.update(_attrs(sw, status))
     out.attrs.update(provenance())
     return out
 

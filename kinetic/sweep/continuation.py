@@ -1,24 +1,28 @@
-"""Continuation between sweep points: a point starts from its nearest finished neighbour.
+"""Continuation between sweep points: a point starts from its neighbour's converged solution.
 
 A finished point of a method that accepts a ``start`` option (the grid solver) leaves a small
 *state*: its finest grid's distribution as ln f at the reduced speeds c = |v| / sqrt(2 T_i / m_i)
-(dataset variables ``f`` and ``c``), its temperatures T_i and the Maxwellian closure's T_i^cl.
-A neighbouring point (other masses, restitution, bath ...) starts from that shape, rescaled:
+(dataset variables ``f`` and ``c``), its temperatures T_i, the Maxwellian closure's T_i^cl, and
+the grid solver's cold-start model at the same c and T_i (``model``: Maxwellian bulk with the
+large-speed balance tail, :func:`kinetic.methods.grid_pipeline.initial_guess`).  A neighbouring
+point (other masses, restitution, bath ...) starts from it rescaled:
 
-    T_i^start = T_i^cl(new scene) * T_i / T_i^cl          (the closure predicts the change),
-    f_i^start(v) ~ f_i(c = v / sqrt(2 T_i^start / m_i)),   normalised to the new densities n_i,
+    T_i^start = T_i^cl(new) * T_i / T_i^cl                  (the closure predicts the change),
+    ln f_i^start(c) = ln f_i(c) - model_i(c) + model_i^new(c)   (one neighbour: its departure
+                                                            from the model, on the new model),
+    ln f_i^start(c) = (1 + t) ln f_i^(1)(c) - t ln f_i^(2)(c)   (two neighbours k-1, k-2 on one
+                                                            axis line: secant predictor,
+                                                            t = (x - x_1) / (x_1 - x_2)),
 
-on a radial grid with the neighbour's points and reduced end speed, scaled to T_i^start
-(:class:`kinetic.grid.radial.RadialGrid`).  The grid solver takes it in place of its sizing pass
-(``kinetic.methods.grid_pipeline.Pipeline.from_start``): the start's temperatures become the
-scale temperatures, its tail sizes the grids, then the preset's final solves and error budget
-run as for a cold start.  The result therefore differs from a cold start only through the scale
-temperatures and grid ends, by much less than the reported ``*_error`` (tests/test_sweep.py).
-
-With two finished neighbours on one line through the point (k-1 and k-2 along one axis), the
-start is extrapolated linearly (a secant predictor) in ln f on the reduced speeds and in
-ln(T_i / T_i^cl).  docs/numerics.md, "pseudo-transient continuation"; E. L. Allgower and
-K. Georg, *Introduction to Numerical Continuation Methods* (SIAM 2003), ch. 2 (predictor-corrector).
+normalised to the new densities, on a radial grid with the neighbour's points and reduced end
+speed scaled to T_i^start (:class:`kinetic.grid.radial.RadialGrid`).  The grid solver takes it
+in place of its sizing pass (``kinetic.methods.grid_pipeline.Pipeline.from_start``): the start's
+temperatures become the scale temperatures, its tail sizes the grids, then the preset's final
+solves and error budget run as for a cold start.  The result differs from a cold start only
+through the scale temperatures and grid ends, by much less than the reported ``*_error``
+(tests/test_sweep.py).  Measured on paper_fig2_sweep (standard): 8-11 operator evaluations per
+point against 12-13 (up to 103 near alpha = 0.95) from cold starts.  E. L. Allgower and K. Georg,
+*Introduction to Numerical Continuation Methods* (SIAM 2003), ch. 2 (predictor-corrector).
 """
 from __future__ import annotations
 

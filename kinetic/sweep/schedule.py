@@ -125,6 +125,7 @@ class Schedule:
         if cont_methods:
             self.root, self.parent = parents(sw)
             self.depth = self._heights()
+        tasks = [dict(t, return_dataset=True) for t in tasks]
         for t in tasks:
             if t["method"] in cont_methods:
                 self.waiting.setdefault(t["method"], set()).add(t["index"])
@@ -205,7 +206,8 @@ class Schedule:
                 self.waiting[m].discard(i)
                 states, step, text = self._start(i, m)
                 t = self.by_key[(i, m)]
-                t = dict(t, continuation=True, attrs=dict(t["attrs"], sweep_start=text))
+                t = dict(t, continuation=True, return_dataset=True,
+                         attrs=dict(t["attrs"], sweep_start=text))
                 if states:
                     t.update(start_states=states, start_step=step)
                 out.append(t)

@@ -177,8 +177,11 @@ def run_sweep(sw: Sweep, output, engine=None, progress: bool | None = None,
     feed = Schedule(sw, todo, tasks, continuation=cont)
     bar = _Progress(len(todo), sys.stderr.isatty() if progress is None else progress)
     done = failed = lost = 0
+    results: dict = {}
     try:
         for task, res, err in engine.run(run_task, feed):
+            if res is not None and res.get("dataset") is not None:
+                results[(task["index"], task["method"])] = res.pop("dataset")
             if err is not None:
                 lost += 1
                 failed += 1
@@ -192,7 +195,7 @@ def run_sweep(sw: Sweep, output, engine=None, progress: bool | None = None,
         bar.close()
         if own_engine:
             engine.close()
-    ds = assemble(sw, tasks)
+    ds = assemble(sw, tasks, results)
     from ..dataset import write_dataset
     write_dataset(ds, output)
     summ = SweepSummary(total=len(tasks), done=done, skipped=skipped, failed=failed, lost=lost,
