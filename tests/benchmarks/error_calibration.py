@@ -1,7 +1,8 @@
 """Calibration of the grid solver's error bars against a refined reference (a script).
 
     NUMBA_CACHE_DIR=/tmp/nbcache python tests/benchmarks/error_calibration.py
-        [--out DIR] [--limit K] [--only NAME,...] [--timeout S] [--analyse-only]
+        [--out DIR (default error_calibration_out)] [--limit K] [--only NAME,...]
+        [--timeout S] [--analyse-only] [--full-reference]
 
 Suite: the built-in homogeneous scenes plus a seeded pairwise covering array (the construction of
 ``tests/benchmarks/extremes.py``) over
@@ -56,6 +57,12 @@ QUANTITIES = ("temperature", "temperature_ratio", "a2", "a3")
 #: extrapolation), every quadrature size +50 %, no quadrature check of its own
 REFERENCE = {"points": (64, 128), "partner": 9, "angles": 36, "impact": 15, "azimuths": 18,
              "quadrature_check": False}
+#: the scenes the factors of the presets were chosen on (the first twelve of the suite that
+#: finished); the others are held out, and their coverage is reported separately
+CALIBRATED_ON = ("paper_default", "paper_fig2", "inelastic_alpha02_mass10", "elastic_mass10",
+                 "one_species_white_noise", "three_species", "a0.9_S1_tb10_d2_rwhite_noise",
+                 "a0.1_S1_tb300_d2_r2", "a1_S1_tb10_d2_r1", "a1_S1_tb0.3_d2_rwhite_noise",
+                 "a0.5_S1_tb10_d2_r2", "a0.1_S2_m1_x0.1_s2_tb0.3_d2_r1")
 BUILTIN = ("paper_default", "paper_fig2", "inelastic_alpha02_mass10", "elastic_mass10",
            "one_species_white_noise", "spheres_3d", "three_species")
 FACTORS = {
@@ -291,11 +298,22 @@ def analyse(outdir) -> str:
     skipped = [r["scene"] for r in results if "skipped" in r]
     before, after = table_rows(done, bars_before), table_rows(done, bars_after)
     md = markdown(before, after, len(done), skipped)
+    held = [r for r in done if r["scene"] not in CALIBRATED_ON]
+    held_rows = table_rows(held, bars_after) if held else {}
+    if held:
+        md += (f"\nHeld-out scenes (not used to choose the factors: {len(held)}, "
+               f"{', '.join(r['scene'] for r in held)}), current model:\n\n"
+               "| preset | n | coverage | median bar/true | worst true/bar |\n|---|---|---|---|---|\n")
+        for P in PRESET_NAMES:
+            n, c, m, w = held_rows[P]["all"]
+            if n:
+                md += f"| {P} | {n} | {c:.1%} | {m:.3g} | {w:.3g} |\n"
     with open(os.path.join(outdir, "error_calibration.json"), "w") as fh:
         json.dump({"reference": {k: list(v) if isinstance(v, tuple) else v
                                  for k, v in REFERENCE.items()},
                    "scenes": [r["scene"] for r in done], "skipped": skipped,
-                   "before": before, "after": after}, fh, indent=1)
+                   "before": before, "after": after, "calibrated_on": list(CALIBRATED_ON),
+                   "held_out_after": held_rows}, fh, indent=1)
     with open(os.path.join(outdir, "error_calibration.md"), "w") as fh:
         fh.write(md)
     return md
@@ -303,7 +321,7 @@ def analyse(outdir) -> str:
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--out", default="/work/scratch/error_calibration")
+    ap.add_argument("--out", default="error_calibration_out")
     ap.add_argument("--seed", type=int, default=3)
     ap.add_argument("--limit", type=int, default=None, help="only the first K scenes")
     ap.add_argument("--only", default=None, help="comma-separated scene names")
