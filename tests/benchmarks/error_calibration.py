@@ -265,7 +265,9 @@ def _stats(t, b):
     # ratios where the true error is above round-off (elastic scenes have exact values)
     ok = t > 1e-12
     med = float(np.median(b[ok] / t[ok])) if ok.any() else math.nan
-    worst = float(np.max(t / np.maximum(b, 1e-300)))
+    # a zero bar with a nonzero error (the old model on exact values) is an infinite miss
+    with np.errstate(divide="ignore", invalid="ignore"):
+        worst = float(np.max(np.where(b > 0, t / b, np.where(t > 0, np.inf, 0.0))))
     return (int(t.size), cov, med, worst)
 
 
