@@ -109,3 +109,26 @@ def test_relaxation_ends_at_steady_state():
     ds = relax(s, 80.0, output_times=[0.0, 80.0], preset="draft", initial=[3.0, 0.2])
     err = np.maximum(3 * st.temperature_error.values, 1e-6)
     assert np.all(np.abs(ds.temperature.values - st.temperature.values) < err)
+
+
+@pytest.mark.slow
+def test_grid_relaxation_matches_dsmc():
+    """T_i(t) from T = (2, 0.5): grid against the DSMC mean over seeds, within 4 standard errors
+    at every output time (measured |z| in the run that set this test up: see the report)."""
+    from dsmc_check.relaxation import relax_dsmc
+
+    s = mixture()
+    dsmc = relax_dsmc(s, 2.0, 0.25, seeds=6, particles=2000, initial=[2.0, 0.5])
+    grid = relax(s, 2.0, output_times=dsmc.t.values, preset="quick", initial=[2.0, 0.5])
+    z = (grid.temperature_t.values - dsmc.temperature_t.values) / dsmc.temperature_t_stderr.values
+    assert np.abs(z).max() < 4.0, z
+
+
+def test_relax_dsmc_statistics():
+    from dsmc_check.relaxation import relax_dsmc
+
+    s = mixture()
+    ds = relax_dsmc(s, 0.2, 0.1, seeds=2, particles=200, initial=[2.0, 0.5])
+    assert ds.temperature_t.shape == (2, 2) and np.all(ds.temperature_t_stderr.values > 0)
+    with pytest.raises(ValueError, match="seeds"):
+        relax_dsmc(s, 1.0, 0.1, seeds=1)

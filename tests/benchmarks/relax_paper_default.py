@@ -6,7 +6,8 @@ Prints the steady solve's wall time and operator evaluations (kinetic.solver.sol
 relaxation's (kinetic.relaxation.relax, scipy BDF with the exact Jacobian), the time t* after
 which max_i |T_i(t)/T_i^ss - 1| < 1e-6, where T^ss is the steady state of the *same* discrete
 system (SteadySolver from the relaxation's final state on its final grid), the wall time
-spent up to t*, and the ratio to the steady solve (goal: <= 10).
+spent up to t*, and the ratio to the steady solve (goal: <= 10). Times are CPU times of this
+process (time.process_time; the BLAS runs single-threaded), robust on a shared machine.
 """
 import json
 import sys
@@ -27,17 +28,17 @@ from kinetic.steady import SteadySolver
 def main(preset="standard", t_end=120.0):
     s = load_scene("paper_default")
     solve(s, preset=preset)                        # compile and warm up
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     st = solve(s, preset=preset)
-    t_steady = time.perf_counter() - t0
-    print(f"steady solve ({preset}): {t_steady:.2f} s, {int(st.iterations)} operator "
+    t_steady = time.process_time() - t0
+    print(f"steady solve ({preset}): {t_steady:.2f} s CPU, {int(st.iterations)} operator "
           f"evaluations, T = {st.temperature.values}")
     marks = []
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     times = np.unique(np.concatenate([np.linspace(0, 10, 41), np.linspace(10, t_end, 221)]))
     ds = relax(s, t_end, output_times=times, preset=preset, initial=[3.0, 0.2],
-               progress=lambda t, te, T: marks.append((t, time.perf_counter() - t0)))
-    t_relax = time.perf_counter() - t0
+               progress=lambda t, te, T: marks.append((t, time.process_time() - t0)))
+    t_relax = time.process_time() - t0
     stats = json.loads(ds.attrs["relax_stats"])
     # the steady state of the same discrete system
     p = PRESETS[preset]
@@ -54,7 +55,7 @@ def main(preset="standard", t_end=120.0):
     t_star = float(ds.t.values[k]) if k < ds.t.size else float("nan")
     mt = np.array(marks)
     wall_star = float(np.interp(t_star, mt[:, 0], mt[:, 1])) if np.isfinite(t_star) else np.nan
-    print(f"relaxation ({preset}): {t_relax:.2f} s to t = {t_end:g}; {stats['steps']} steps, "
+    print(f"relaxation ({preset}): {t_relax:.2f} s CPU to t = {t_end:g}; {stats['steps']} steps, "
           f"{stats['evals']} operator evaluations, {stats['jacs']} Jacobians, "
           f"{stats['regrids']} regrids, {stats['diag_evals']} output evaluations")
     print(f"steady state of the same grids: T = {T_ss}, relative change of the relaxation's "
