@@ -119,3 +119,37 @@ def test_haff_law_from_relaxation():
     x = np.log(1.0 + (times[late] - t1) / t0)
     p = -np.polyfit(x[1:], np.log(T[late][1:] / T1), 1)[0]
     assert abs(p - 2.0) < 1e-4
+
+
+@pytest.mark.slow
+def test_hcs_mixture_ratio_against_dsmc():
+    """T_1/T_2 of the HCS: grid against the DSMC's ratio time series (mean over seeds of the
+    late samples, started at the closure's HCS temperatures; the ratio is scale free)."""
+    from dsmc_check.relaxation import relax_dsmc
+
+    s = cooling_scene(masses=(1.0, 4.0), alpha=0.8)
+    grid = solve_hcs(s, preset="draft")
+    cl = hcs_temperatures(s)
+    ds = relax_dsmc(s, 6.0, 0.5, seeds=6, particles=4000, initial=cl.temperature)
+    late = ds.t.values >= 2.0
+    r = ds.temperature_ratio_t.values[late]
+    err = ds.temperature_ratio_t_stderr.values[late].mean() / np.sqrt(late.sum() / 2)
+    assert abs(float(grid.temperature_ratio) - r.mean()) < 4 * err + 2e-3, (r.mean(), err)
+
+
+def test_interrupt_and_scene_initial():
+    s = Scene.from_dict({
+        "name": "x", "system": {"dimension": 2}, "collisions": {"restitution": 0.8},
+        "bath": {"recipe": "none", "temperature": 1.0}, "initial": {"temperatures": [1.5]},
+        "species": [{"name": "g", "mass": 1.0, "diameter": 1.0, "density": 0.5}]})
+    calls = []
+
+    def stop(t, t_end, T):
+        calls.append(t)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+
+    ds = relax(s, 10.0, preset="quick", progress=stop)
+    assert int(ds.status) == 1 and "interrupted" in ds.attrs["message"]
+    np.testing.assert_allclose(ds.temperature_t.values[0], [1.5], rtol=1e-4)
+    assert ds.t.values[-1] == pytest.approx(calls[-1])
