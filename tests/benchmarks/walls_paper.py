@@ -11,6 +11,7 @@ The fixed_rate rule needs tau_c, which Sec. IV does not give: tau_c = 0.16 of Se
 (stated in the output), r_B = 2 mean spacings (driver default).
 
     python tests/benchmarks/walls_paper.py [--quick] [--part thermal|omega|fm|all]
+        [--omega-rule hard_sphere|fixed_rate]
 
 Timings depend on the machine (the development machine is a shared 2-core box).
 """
@@ -102,17 +103,17 @@ def thermal_table(quick):
     return out
 
 
-def omega_table(quick):
+def omega_table(quick, rule="hard_sphere"):
     kw = dict(particles=1000 if quick else 2000, time=50.0 if quick else 160.0,
               burn_in=30.0 if quick else 50.0, dt=0.01, bins=24, bin_ratio=3.0)
-    print("\n## Harmonic wall A = 1, alpha = alpha_w = 0.9, hard_sphere: density maximum vs omega")
+    print(f"\n## Harmonic wall A = 1, alpha = alpha_w = 0.9, {rule}: density maximum vs omega")
     print("(heights in box coordinates; the wall moves in [0, 2], mean position y = 1)")
     print("| omega | y_max(n_1 + n_2) | y_max n_1 | y_max n_2 | <y>_1 | <y>_2 | pooled T_1/T_2 "
           "| wall power | wall-clock s |")
     print("|---|---|---|---|---|---|---|---|---|")
     rows = []
     for w in (2, 3, 4, 5):
-        res = run(load_scene(f"paper_wall_harmonic_w{w}"), **kw)
+        res = run(with_rule(load_scene(f"paper_wall_harmonic_w{w}"), rule), **kw)
         pr = res["profiles"]
         tot = pr["density"].sum(axis=0)
         yk = [P.density_peak(pr["centres"], tot)] + [P.density_peak(pr["centres"], pr["density"][i])
@@ -156,13 +157,14 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--part", default="all", choices=["thermal", "omega", "fm", "all"])
+    ap.add_argument("--omega-rule", default="hard_sphere", choices=["hard_sphere", "fixed_rate"])
     a = ap.parse_args(argv)
     if a.part in ("thermal", "all"):
         thermal_table(a.quick)
     if a.part in ("fm", "all"):
         fm_table(a.quick)
     if a.part in ("omega", "all"):
-        omega_table(a.quick)
+        omega_table(a.quick, a.omega_rule)
     sys.stdout.flush()
 
 
