@@ -74,6 +74,10 @@ def build_dataset(scene, rate, y, records, stats, status, message, p, preset_nam
     set_var(ds, "cooling_rate_t", ("t", "species"), [r.cooling_rate for r in records],
             long_name="collisional cooling rate zeta_i(t)",
             comment="-m_i sum_a W_a v_a^2 Q_i(v_a) / (d n_i T_i), the operator's own moment")
+    if rate.comoving:
+        set_var(ds, "frame_cooling_rate_t", ("t",), [r.frame_rate for r in records],
+                long_name="cooling rate of the mixture zeta(t) = -d ln T / dt of the cooling "
+                          "frame (-2 d ln lambda/dt; the rate the temperatures decay with)")
     set_var(ds, "mass_residual_t", ("t", "species"), [r.mass_residual for r in records],
             long_name="relative mass residual (t)")
     set_var(ds, "h_function_t", ("t",), [r.h_function for r in records],

@@ -148,7 +148,7 @@ class KineticRate:
         u = self.normalised(y)
         f = [np.exp(ui) for ui in u]
         Q, nu, J = self.op.evaluate(u, jac=jac)
-        self.nu = nu
+        self.nu, self.Q = nu, Q
         S = self.S
         dG = [[None] * S for _ in range(S)]
         if self.comoving:
@@ -296,6 +296,7 @@ class _Record:
     h_function: float
     f: np.ndarray          # (S, N) reduced f_i(c), unit integral over reduced velocity
     c: np.ndarray          # (S, N) reduced speeds of the nodes
+    frame_rate: float      # cooling frame: zeta = -2 d ln(lambda)/dt (nan with a bath)
 
 
 def _record(scene, rate: KineticRate, y, t) -> _Record:
@@ -304,7 +305,10 @@ def _record(scene, rate: KineticRate, y, t) -> _Record:
     u = rate.normalised(y)
     ell = float(y[-1]) if rate.comoving else 0.0
     lam = np.exp(ell)
-    Q = rate.op.evaluate(u)[0]
+    rhs = rate.evaluate(y)[0]
+    rate.evals -= 1                       # counted as an output evaluation
+    Q = rate.Q
+    frame = -2.0 * float(rhs[-1]) if rate.comoving else np.nan
     mom = [dg.moments(g, ui, m) for g, ui, m in zip(rate.grids, u, scene.masses)]
     Tg = np.array([mo.temperature for mo in mom])
     zeta = np.array([-lam * w @ q / (d * n * T) for w, q, n, T
@@ -316,7 +320,7 @@ def _record(scene, rate: KineticRate, y, t) -> _Record:
     fc = np.array([np.exp(ui) * si ** d / n for ui, si, n in zip(u, s, rate.n)])
     cc = np.array([g.nodes / si for g, si in zip(rate.grids, s)])
     return _Record(t, lam ** 2 * Tg, np.array([mo.a2 for mo in mom]),
-                   np.array([mo.a3 for mo in mom]), zeta, mass, H, fc, cc)
+                   np.array([mo.a3 for mo in mom]), zeta, mass, H, fc, cc, frame)
 
 
 def _regrid_reason(scene, rate, y, theta, c_max, p: RelaxPreset):

@@ -104,7 +104,7 @@ one = Scene.from_dict({"name": "haff", "system": {"dimension": 2},
 times = np.linspace(0.0, 100.0, 21)
 haff = relax(one, 100.0, output_times=times, preset=PRESET)
 T = haff.temperature_t.values[:, 0]
-k = haff.cooling_rate_t.values[:, 0] / np.sqrt(T)
+k = haff.frame_cooling_rate_t.values / np.sqrt(T)
 late = times >= 50
 t1, T1, kl = times[late][0], T[late][0], k[late].mean()
 t0 = 2.0 / (kl * np.sqrt(T1))

@@ -99,7 +99,7 @@ def test_haff_law_from_relaxation():
     ds = relax(s, 100.0, output_times=times, preset="quick")
     assert int(ds.status) == 0, ds.attrs["message"]
     T = ds.temperature_t.values[:, 0]
-    z = ds.cooling_rate_t.values[:, 0]
+    z = ds.frame_cooling_rate_t.values
     late = times >= 50.0
     k = z[late] / np.sqrt(T[late])
     assert np.ptp(k) / k.mean() < 1e-4
