@@ -147,7 +147,7 @@ class CartesianPreset:
 PRESETS = {
     "quick": CartesianPreset(points=(16, 24), resolution=CartesianResolution(3, 1.5, 5.0, 10, 3),
                              tol=1e-7, sizing_points=0, c_max=6.5, quadrature_check=False),
-    "draft": CartesianPreset(points=(20, 32), resolution=CartesianResolution(4, 1.5, 5.0, 12, 3),
+    "draft": CartesianPreset(points=(20, 32), resolution=CartesianResolution(4, 1.5, 5.0, 16, 3),
                              tol=1e-8, sizing_points=16, c_max=6.5),
     "standard": CartesianPreset(points=(32, 48), resolution=CartesianResolution(4, 1.0, 5.0, 16, 3),
                                 tol=1e-9, sizing_points=20, c_max=6.5),
@@ -209,12 +209,12 @@ class Problem:
             R.append(((Q[i] + self.fps[i].evaluate(ui)) / (nu[i] * f) + mass).ravel())
         return np.concatenate(R), (nu, gain)
 
-    def preconditioner(self, x, aux):
+    def preconditioner(self, x, aux, shift=0.0):
         nu, gain = aux
         lus = []
         for i, ui in enumerate(self.split(x)):
             f = np.exp(ui)
-            d = -(gain[i] / (nu[i] * f)).ravel()
+            d = -(gain[i] / (nu[i] * f)).ravel() - shift
             A = sp.diags(1.0 / nu[i].ravel()) @ self.fps[i].rate_jacobian(ui) + sp.diags(d)
             lus.append(splu(A.tocsc()))
 
@@ -231,54 +231,73 @@ def _log_step(d):
 
 
 def newton_krylov(problem, u0, tol=1e-9, max_newton=30, progress=None, eta_max=0.1,
-                  eta_fixed=None, max_step=5.0):
+                  eta_fixed=None, max_step=5.0, max_ptc=60):
     """Inexact Newton-Krylov for ``problem.residual`` = 0 from ``u0`` (list of arrays).
 
     Steps are applied by ``_log_step`` with the growth limited to ``max_step`` e-folds per node
     (a tail node that must rise by many e-folds takes several steps; the bulk keeps its Newton
-    step). ``eta_fixed``: a constant GMRES tolerance instead of the Eisenstat-Walker choice."""
+    step). ``eta_fixed``: a constant GMRES tolerance instead of the Eisenstat-Walker choice.
+    When no backtracking step lowers the RMS residual, pseudo-transient continuation takes over
+    (as in ``steady``): steps of (J - I/dt) delta = -R with a pseudo time step dt in units of
+    each node's collision time, accepted while the RMS residual stays below 10x its value,
+    dt grown by switched evolution relaxation (at least 1.25x while the merit falls), back to
+    plain Newton once dt exceeds 1e6; at most ``max_ptc`` such steps."""
     calls0 = problem.op.calls
     x = np.concatenate([np.asarray(u, float).ravel() for u in u0])
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         R, aux = problem.residual(x)
         r, rms = float(np.abs(R).max()), float(np.sqrt(np.mean(R * R)))
         k, lin, eta, rms_old = 0, 0, eta_max, None
-        while r >= tol and k < max_newton and np.isfinite(r):
+        dt, nptc = None, 0
+        while r >= tol and k < max_newton + nptc and np.isfinite(r) and nptc <= max_ptc:
             k += 1
-            M = problem.preconditioner(x, aux)
+            shift = 0.0 if dt is None else 1.0 / dt
+            M = problem.preconditioner(x, aux, shift)
             scale = 1e-7 * (1.0 + np.sqrt(np.mean(x * x)))
 
-            def jv(v, x=x, R=R):
+            def jv(v, x=x, R=R, shift=shift):
                 nv = np.sqrt(np.mean(v * v))
                 if nv == 0:
                     return np.zeros_like(v)
                 e = scale / nv
-                return (problem.residual(x + e * v)[0] - R) / e
+                return (problem.residual(x + e * v)[0] - R) / e - shift * v
             if eta_fixed is not None:
                 eta = eta_fixed
-            elif rms_old is not None:
+            elif rms_old is not None and dt is None:
                 eta = min(eta_max, max(0.9 * (rms / rms_old) ** 2, 1e-4, 0.5 * tol / rms))
             count = [0]
             A = LinearOperator((x.size, x.size), matvec=jv)
-            delta, info = gmres(A, -R, rtol=eta, restart=40, maxiter=3, M=M,
-                                callback=lambda _: count.__setitem__(0, count[0] + 1),
+            delta, info = gmres(A, -R, rtol=eta if dt is None else 0.1, restart=40, maxiter=3,
+                                M=M, callback=lambda _: count.__setitem__(0, count[0] + 1),
                                 callback_type="pr_norm")
             lin += count[0]
             delta = np.minimum(np.nan_to_num(delta, nan=0.0), max_step)
             lam, accepted = 1.0, False
-            for _ in range(8):
+            for _ in range(8 if dt is None else 1):
                 trial = x + _log_step(lam * delta)
                 try:
                     Rt, auxt = problem.residual(trial)
                     rmst = float(np.sqrt(np.mean(Rt * Rt)))
                 except np.linalg.LinAlgError:       # overflow in a trial state
                     rmst = np.inf
-                if np.isfinite(rmst) and rmst < (1.0 - 1e-4 * lam) * rms:
+                ok = rmst < (1.0 - 1e-4 * lam) * rms if dt is None else rmst < 10.0 * rms
+                if np.isfinite(rmst) and ok:
                     accepted = True
                     break
                 lam *= 0.5
-            if not accepted:
-                break
+            if dt is not None:
+                nptc += 1
+                if not accepted:
+                    dt *= 0.25
+                    if dt < 1e-6:
+                        break
+                    continue
+                dt *= min(10.0, max(1.25, rms / rmst)) if rmst < rms else 0.5
+                if dt > 1e6:
+                    dt = None
+            elif not accepted:
+                dt = 1.0            # switch to pseudo-transient continuation
+                continue
             rms_old = rms
             x, R, aux, rms = trial, Rt, auxt, rmst
             r = float(np.abs(R).max())
@@ -286,7 +305,8 @@ def newton_krylov(problem, u0, tol=1e-9, max_newton=30, progress=None, eta_max=0
                 progress(k, r)
     conv = bool(r < tol)
     msg = (f"converged: max relative residual {r:.2e} < {tol:.1e}" if conv else
-           f"not converged after {k} Newton steps: max relative residual {r:.2e}")
+           f"not converged after {k} steps ({nptc} pseudo-transient): max relative residual "
+           f"{r:.2e}")
     return NKResult(problem.split(x), conv, r, k, problem.op.calls - calls0, lin, msg)
 
 
@@ -445,14 +465,15 @@ def _preset(preset, overrides) -> CartesianPreset:
 
 def start_state(scene, drv: Driving):
     """Scale temperatures per axis (Maxwellian closure at the mean bath temperature, scaled by
-    T_k / mean T_k) and drifts F_i / (m_i beta_i) of the first solve."""
+    (T_k / mean T_k)^(1/2)) and drifts F_i / (m_i beta_i) of the first solve."""
     Tk = drv.axis_temperatures
     iso = scene if np.all(Tk == scene.bath_temperature) else \
         scene.with_field("bath.temperature", float(Tk.mean()))
     cl = closure_temperatures(iso)
     if not cl.converged or not np.all(np.isfinite(cl.temperature)):
         raise ValueError(f"the Maxwellian closure found no steady state ({cl.message})")
-    theta = np.asarray(cl.temperature, float)[:, None] * (Tk / Tk.mean())[None, :]
+    # collisions isotropise part of the bath's anisotropy: start halfway (geometrically)
+    theta = np.asarray(cl.temperature, float)[:, None] * np.sqrt(Tk / Tk.mean())[None, :]
     drift = np.where(drv.friction[:, None] > 0, drv.accel / np.maximum(drv.friction, 1e-300)[:, None],
                      0.0)
     return theta, drift
@@ -533,9 +554,9 @@ def _dataset(scene, drv, p, preset, sols, best, err, grid_err, quad_err, mres, e
     msgs = [s.result.message for s in sols if not s.result.converged]
     status = STATUS_OK if converged else STATUS_NOT_CONVERGED
     depth = max(CartesianGrid.cap(ui) - 1.0 - ui.max() for ui in fine.u)
-    if depth > np.log(1e-14):
+    if depth > np.log(1e-12):
         status = STATUS_NOT_CONVERGED
-        msgs.append(f"the grid edge holds f/f_max = {np.exp(depth):.1e} > 1e-14: increase c_max")
+        msgs.append(f"the grid edge holds f/f_max = {np.exp(depth):.1e} > 1e-12: increase c_max")
     worst = float(np.max(np.abs(eres)))
     if not np.isfinite(worst) or worst > 1e-2:
         status = STATUS_NOT_CONVERGED

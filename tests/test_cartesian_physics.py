@@ -47,15 +47,14 @@ def test_isotropic_scene_stays_isotropic_and_at_rest():
 
 def test_anisotropic_bath_makes_the_gas_anisotropic():
     """T_x > T_y in the bath gives T_x > T_y in the gas, between the bath's ratio and 1
-    (collisions isotropise); elastic collisions with one species keep exactly the bath's
-    per-axis Maxwellian (every axis relaxes to its own bath temperature)."""
-    sc = one_species(axis_t=(1.5, 0.5))
-    ds = an.solve(sc, "quick", **TINY)
-    Tx, Ty = ds.temperature_axis.values[0]
-    assert 1.0 < Tx / Ty < 3.0
-    el = an.solve(one_species(axis_t=(1.5, 0.5), alpha=1.0), "quick", **TINY)
-    Tx, Ty = el.temperature_axis.values[0]
-    assert 1.0 < Tx / Ty < 3.0
+    (collisions isotropise), elastic or not."""
+    kw = dict(TINY, sizing_points=12, c_max=7.0)
+    for alpha in (0.7, 1.0):
+        ds = an.solve(one_species(axis_t=(1.5, 0.5), alpha=alpha), "quick", **kw)
+        assert "not converged after" not in ds.attrs["message"]
+        Tx, Ty = ds.temperature_axis.values[0]
+        assert 1.0 < Tx / Ty < 3.0
+        assert 0.5 < Ty and Tx < 1.5
 
 
 def test_closure_mobility_limits():
