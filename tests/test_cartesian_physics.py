@@ -33,8 +33,13 @@ def test_one_species_drift_is_force_over_friction_exactly():
     assert np.max(np.abs(ds.momentum_residual.values)) < 1e-6
 
 
-def test_isotropic_scene_stays_isotropic_and_at_rest():
+def test_isotropic_scene_stays_isotropic_and_at_rest(tmp_path):
+    from kinetic.dataset import open_dataset, write_dataset
+
     ds = an.solve(load_scene("paper_default"), "quick", **TINY)
+    write_dataset(ds, tmp_path / "cart.nc")
+    back = open_dataset(tmp_path / "cart.nc")
+    assert np.allclose(back.temperature_axis.values, ds.temperature_axis.values)
     T = ds.temperature_axis.values
     assert np.allclose(T[:, 0], T[:, 1], rtol=1e-10)
     assert np.max(np.abs(ds.drift_velocity.values)) < 1e-10
@@ -55,6 +60,17 @@ def test_anisotropic_bath_makes_the_gas_anisotropic():
         Tx, Ty = ds.temperature_axis.values[0]
         assert 1.0 < Tx / Ty < 3.0
         assert 0.5 < Ty and Tx < 1.5
+
+
+def test_plan_and_scene_errors():
+    from kinetic.scene import SceneError
+
+    p = an.plan(load_scene("paper_default").with_fields({"species[0].force": [0.1, 0.0]}))
+    assert "Cartesian" in p["representation"] and p["forces"][0] == [0.1, 0.0]
+    with pytest.raises(SceneError, match="dimension"):
+        an.solve(load_scene("spheres_3d"))
+    with pytest.raises(ValueError, match="preset"):
+        an.solve(load_scene("paper_default"), "nonsense")
 
 
 def test_closure_mobility_limits():
