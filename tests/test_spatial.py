@@ -150,9 +150,10 @@ def test_cell_collisions_conserve_momentum_per_cell_and_book_the_energy(alpha):
     w4 = np.zeros((8, ns))
     ncoll = np.zeros((8, ns, ns), dtype=np.int64)
     ncand = np.zeros(8, dtype=np.int64)
+    n = v.shape[0]
     C.collide_hard_sphere(v, sp, start, np.full((2, 2), 2.0 * 0.02), 1.0,
                           np.full((2, 2), alpha), m, 1.0, np.uint64(5), 8, e_coll, w4, ncoll,
-                          ncand)
+                          ncand, np.arange(n), np.full(n, -1), 1)
     assert ncoll.sum() > 1000
     p_cell1 = np.array([(m[sp[a:b], None] * v[a:b]).sum(axis=0)
                         for a, b in zip(start[:-1], start[1:])])
@@ -181,7 +182,8 @@ def test_hard_sphere_rate_in_cells_matches_the_kac_rate():
         ncoll = np.zeros((8, 2, 2), dtype=np.int64)
         C.collide_hard_sphere(v, sp, start, np.full((2, 2), kval), vol / nc.prod(),
                               np.ones((2, 2)), m, 0.05, np.uint64(seed), 8, e, e.copy(),
-                              ncoll, np.zeros(8, dtype=np.int64))
+                              ncoll, np.zeros(8, dtype=np.int64), np.arange(v.shape[0]),
+                              np.full(v.shape[0], -1), 0)
         tot += ncoll.sum(axis=0)
         for i in range(2):
             for j in range(i, 2):

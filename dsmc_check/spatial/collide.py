@@ -81,8 +81,14 @@ def _dist_u(v, p, u):
 
 @njit(**PARALLEL_OPTIONS)
 def collide_hard_sphere(v, sp, start, kmat, vcell, alpha, masses, dt, key, nchunk,
-                        e_coll, w4_coll, n_coll, n_cand):
+                        e_coll, w4_coll, n_coll, n_cand, pid, last, no_repeat):
     """Hard-sphere collisions in every cell over ``dt`` (module docstring).
+
+    ``pid`` (N,) particle ids, ``last`` (N,) id of each particle's last partner (-1: none),
+    updated here.  ``no_repeat`` = 1: a candidate pair that are each other's last partners
+    (an immediate repeat, impossible for receding hard disks) is replaced by a new partner for
+    the first member drawn among the other particles of the cell (Bird's no-repeat rule, which
+    keeps the number of candidates; in cells of 2 the candidate is dropped).
 
     ``kmat`` (S, S) = ``sigma_ij^(d-1) B_1 w`` (divided by the cell volume ``vcell`` here);
     accumulators per chunk: ``e_coll`` (nchunk, S) energy change, ``w4_coll`` (nchunk, S) change
@@ -132,6 +138,14 @@ def collide_hard_sphere(v, sp, start, kmat, vcell, alpha, masses, dt, key, nchun
                 a, s0, s1, s2, s3 = _xo_below(r >> np.uint64(32), n, s0, s1, s2, s3)
                 b, s0, s1, s2, s3 = _xo_below(r & np.uint64(0xFFFFFFFF), n - 1, s0, s1, s2, s3)
                 b += np.int64(b >= a)
+                if no_repeat != 0 and last[p0 + a] == pid[p0 + b] and \
+                        last[p0 + b] == pid[p0 + a]:
+                    if n < 3:
+                        continue
+                    bad = b
+                    while b == bad or b == a:
+                        r, s0, s1, s2, s3 = _xo_next(s0, s1, s2, s3)
+                        b, s0, s1, s2, s3 = _xo_below(r >> np.uint64(32), n, s0, s1, s2, s3)
                 a += p0
                 b += p0
                 n_cand[ch] += 1
@@ -159,6 +173,8 @@ def collide_hard_sphere(v, sp, start, kmat, vcell, alpha, masses, dt, key, nchun
                 w4_coll[ch, i] += a1 * a1 - a0 * a0
                 w4_coll[ch, j] += b1 * b1 - b0 * b0
                 n_coll[ch, min(i, j), max(i, j)] += 1
+                last[a] = pid[b]
+                last[b] = pid[a]
                 r1, r2 = _top2(r1, r2, _dist_u(v, a, u))
                 r1, r2 = _top2(r1, r2, _dist_u(v, b, u))
                 if r1 + r2 > bound:

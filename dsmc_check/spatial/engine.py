@@ -107,18 +107,22 @@ class Engine:
     cells (d,) int: cells per axis.  rule: "hard_sphere" (``kmat`` (S, S) =
     sigma_ij^(d-1) B_1 w) or "fixed_rate" (``tau_c``, ``radius`` r_B, ``periodic`` (d,) flags).
     dt: time step.  nchunk: fixed number of cell chunks (parallel pieces) of hard_sphere.
+    no_repeat: hard_sphere's no-immediate-repeat rule (collide.py).
     threads: numba threads for the kernels (default: 1 below :data:`PARALLEL_MIN_PARTICLES`
     particles, else numba's default); results do not depend on it.
     """
 
     def __init__(self, x, v, sp, box, masses, alpha, spp, dt, cells, mode="periodic", wp=None,
                  rule="hard_sphere", kmat=None, tau_c=None, radius=None, periodic=None,
-                 nchunk=64, threads=None):
+                 nchunk=64, threads=None, no_repeat=True):
         self.x = np.ascontiguousarray(x, dtype=np.float64)
         self.v = np.ascontiguousarray(v, dtype=np.float64)
         self.sp = np.ascontiguousarray(sp, dtype=np.int64)
         n, d = self.x.shape
         self.pid = np.arange(n, dtype=np.int64)
+        self.last = np.full(n, -1, dtype=np.int64)       # last collision partner (id)
+        self._last2 = np.empty_like(self.last)
+        self.no_repeat = int(bool(no_repeat))
         self.box = np.asarray(box, dtype=np.float64)
         self.masses = np.asarray(masses, dtype=np.float64)
         self.alpha = np.ascontiguousarray(alpha, dtype=np.float64)
@@ -187,6 +191,8 @@ class Engine:
         self.v, self._v2 = self._v2, self.v
         self.sp, self._sp2 = self._sp2, self.sp
         self.pid, self._pid2 = self._pid2, self.pid
+        np.take(self.last, self.order, out=self._last2)
+        self.last, self._last2 = self._last2, self.last
 
     def _flight(self, h, key):
         # THE call site of the stream function (one per mode, select_stream)
@@ -199,7 +205,8 @@ class Engine:
         if self.rule == "hard_sphere":
             C.collide_hard_sphere(self.v, self.sp, self.start, self.kmat, self.vcell, self.alpha,
                                   self.masses, self.dt, np.uint64(key), self.nchunk, self.e_coll,
-                                  self.w4_coll, self.n_coll, self.n_cand)
+                                  self.w4_coll, self.n_coll, self.n_cand, self.pid, self.last,
+                                  self.no_repeat)
         else:
             C.collide_fixed_rate(self.x, self.v, self.sp, self.start, self.nc, self.box,
                                  self.periodic, self.reach, self.radius, self.prob, self.alpha,
