@@ -36,14 +36,21 @@ import time
 import numpy as np
 
 from . import diagnostics as dg
-from .dataset import STATUS_FAILED, STATUS_NOT_CONVERGED, STATUS_OK, new_dataset, set_status, set_var
+from .dataset import (
+    STATUS_FAILED,
+    STATUS_NOT_CONVERGED,
+    STATUS_OK,
+    new_dataset,
+    set_status,
+    set_var,
+)
 from .grid.radial import RadialGrid
 from .physics import angular_b
 from .relax_dataset import add_state_vars
 from .relaxation import KineticRate
 from .solver import PRESETS
 
-__all__ = ["solve_hcs", "hcs_newton", "tail_slopes"]
+__all__ = ["hcs_newton", "solve_hcs", "tail_slopes"]
 
 
 def _check(scene):
@@ -101,7 +108,7 @@ def hcs_newton(scene, grids, u0, res, tol=1e-10, max_iter=40, progress=None):
         nu = np.concatenate(rate.nu)
         return r[:N] / nu, (M[:N, :N] / nu[:, None] if jac else None), nu
 
-    R, J, nu = residual(y, True)
+    R, J, _ = residual(y, True)
     merit = float(np.sqrt(np.mean(R ** 2)))
     steps, dt = 0, None
     while np.max(np.abs(R)) >= tol and steps < max_iter:
@@ -136,7 +143,7 @@ def hcs_newton(scene, grids, u0, res, tol=1e-10, max_iter=40, progress=None):
             trial = y.copy()
             trial[:N] += np.where(lam * delta >= 0, lam * delta,
                                   np.log(np.maximum(1 + lam * delta, 1e-6)))
-            Rt, Jt, nut = residual(trial, True)
+            Rt, Jt, _ = residual(trial, True)
             mt = float(np.sqrt(np.mean(Rt ** 2)))
             if np.isfinite(mt) and (mt < merit * (1 - 1e-4 * lam) or np.max(np.abs(Rt)) < tol):
                 accepted = True
@@ -247,7 +254,7 @@ def _solve_hcs(scene, preset, progress):
         sc, mom = _scalars(scene, grids, u, zeta)
         T = sc["temperature"]
         sols.append((grids, u, zeta, ok, r, sc, mom))
-    (g1, u1, z1, ok1, r1, s1, _), (g2, u2, z2, ok2, r2, s2, mom2) = sols[-2], sols[-1]
+    (_, _, _, ok1, r1, s1, _), (g2, u2, z2, ok2, r2, s2, mom2) = sols[-2], sols[-1]
     r4 = (p.points[-1] / p.points[-2]) ** 4
     best = {k: s2[k] + (s2[k] - s1[k]) / (r4 - 1.0) for k in s2}
     err = {k: np.abs(s2[k] - s1[k]) for k in s2}

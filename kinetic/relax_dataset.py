@@ -14,7 +14,12 @@ from dataclasses import asdict
 import numpy as np
 
 from . import diagnostics as dg
-from .dataset import STATUS_OK, add_reduced_speed_coords, new_dataset, set_status, set_var
+from .dataset import (
+    add_reduced_speed_coords,
+    new_dataset,
+    set_status,
+    set_var,
+)
 
 
 def add_state_vars(ds, scene, grids, u, lam=1.0):

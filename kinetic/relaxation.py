@@ -35,24 +35,26 @@ tail no longer reaches f/f(0) = ``tail_depth`` inside the grid, the state is mov
 """
 from __future__ import annotations
 
-import json
 import sys
 import time
-from dataclasses import asdict, dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.integrate import BDF
 from scipy.special import logsumexp
 
 from . import diagnostics as dg
-from .dataset import (STATUS_FAILED, STATUS_NOT_CONVERGED, STATUS_OK, add_reduced_speed_coords,
-                      new_dataset, set_status, set_var)
+from .dataset import (
+    STATUS_FAILED,
+    STATUS_NOT_CONVERGED,
+    STATUS_OK,
+)
 from .grid.radial import RadialGrid
 from .operators.collision import CollisionOperator, Resolution
 from .operators.fokker_planck import FokkerPlanck
 from .solver import PRESETS as STEADY_PRESETS
 
-__all__ = ["relax", "RelaxPreset", "PRESETS", "ScalingDrift", "KineticRate", "progress_printer"]
+__all__ = ["PRESETS", "KineticRate", "RelaxPreset", "ScalingDrift", "progress_printer", "relax"]
 
 
 @dataclass(frozen=True)

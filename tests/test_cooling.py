@@ -109,7 +109,7 @@ def test_haff_law_from_relaxation():
     lam = float(ds.attrs["frame_scale"])
     u0 = [np.log(ds.f.values[0] / (np.sqrt(2 * T[-1]) / lam) ** 2 * 0.5)]
     from kinetic.relaxation import PRESETS
-    u, zeta, ok, r, _, _ = hcs_newton(s, [g], u0, PRESETS["quick"].resolution, tol=1e-10)
+    u, zeta, ok, _, _, _ = hcs_newton(s, [g], u0, PRESETS["quick"].resolution, tol=1e-10)
     assert ok
     from kinetic.diagnostics import moments
     k_hcs = zeta / np.sqrt(moments(g, u[0], 1.0).temperature)
