@@ -32,10 +32,13 @@ __all__ = ["run", "resolve", "build_engine", "Settings", "DEFAULT_DT_MFT", "DEFA
 
 #: default time step, in mean free times (tests/benchmarks/spatial_time_step.py)
 DEFAULT_DT_MFT = 0.1
-#: default cell edge, in mean free paths (tests/benchmarks/spatial_resolution.py)
-DEFAULT_CELL_MFP = 1.0
-#: default simulated particles per cell
-DEFAULT_PER_CELL = 10.0
+#: default cell edge, in mean free paths, and simulated particles per cell
+#: (tests/benchmarks/spatial_resolution.py, alpha = 0.2: the bias of T_i and a2 falls with the
+#: particles per cell, ~11 %/(per cell) for T_1, while the cell size between 1 and 4 lambda at
+#: fixed particles per cell does not matter within the errors; 2 lambda and 40 per cell cost the
+#: same particles as 1 lambda and 10, and halve the bias)
+DEFAULT_CELL_MFP = 2.0
+DEFAULT_PER_CELL = 40.0
 #: fixed_rate rule: default r_B in real interparticle spacings n^(-1/d)
 DEFAULT_RADIUS_SPACINGS = 2.0
 #: default run length in mean free times (and at least 20 bath times)
