@@ -9,7 +9,8 @@ box, and the wall-clock time to the paper's profiles with errors below 2 % in th
 3. Time to 2 %: from a run of the thermal-wall scene, the largest relative batch-means error of
    T_i(y) over the bulk bins (1 <= y < 8), extrapolated as err^2 ~ 1/time.
 
-    python tests/benchmarks/walls_speed.py [--quick]
+    python tests/benchmarks/walls_speed.py [--quick] [--two-percent-time 1500]
+        [--only-two-percent]
 
 CPU timings on the machine it runs on (the development machine is a shared 2-core box: compare
 ratios measured in one run, not absolute numbers across runs).
@@ -100,10 +101,10 @@ def engine_table(particles, steps):
         print(f"| {label} | {n} | {n * steps / wall:.3g} | {eng.n_coll.sum() / steps:.0f} |")
 
 
-def time_to_two_percent(quick):
+def time_to_two_percent(quick, run_time=None):
     sc = load_scene("paper_wall_thermal")
-    kw = dict(particles=2000, time=40.0 if quick else 120.0, burn_in=40.0, dt=0.02,
-              bins=16, bin_ratio=6.0)
+    kw = dict(particles=2000, time=run_time or (40.0 if quick else 120.0), burn_in=40.0,
+              dt=0.02, bins=16, bin_ratio=6.0)
     t = time.perf_counter()
     res = WD.run_walled(sc, **kw)
     wall = time.perf_counter() - t
@@ -118,7 +119,9 @@ def time_to_two_percent(quick):
     print(f"run: {int(res['n_sim'].sum())} simulated particles, {kw['time']} time units sampled, "
           f"wall-clock {wall:.0f} s (sampling {sampling:.0f} s); largest relative error of "
           f"T_i(y) in the bulk {100 * worst:.1f} % (density: "
-          f"{100 * np.nanmax(pr['density_err'][:, bulk] / pr['density'][:, bulk]):.1f} %)")
+          f"{100 * np.nanmax(pr['density_err'][:, bulk] / pr['density'][:, bulk]):.1f} %, "
+          f"T_1/T_2: {100 * np.nanmax(pr['ratio_err'][bulk] / pr['ratio'][bulk]):.1f} %); "
+          f"batches adequate: {res['batches_adequate']}")
     print(f"extrapolated sampling wall-clock for 2 %: {need:.0f} s "
           f"({kw['time'] * (worst / 0.02) ** 2:.0f} time units) plus the burn-in")
 
@@ -126,10 +129,15 @@ def time_to_two_percent(quick):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--two-percent-time", type=float, default=None,
+                    help="sampled time of the run of part 3 (default 120; 1500 reaches 2 %% "
+                         "on T_1/T_2)")
+    ap.add_argument("--only-two-percent", action="store_true")
     a = ap.parse_args(argv)
-    flight_table([1000, 10000] if a.quick else [1000, 10000, 100000])
-    engine_table(2000 if a.quick else 4000, 200 if a.quick else 1000)
-    time_to_two_percent(a.quick)
+    if not a.only_two_percent:
+        flight_table([1000, 10000] if a.quick else [1000, 10000, 100000])
+        engine_table(2000 if a.quick else 4000, 200 if a.quick else 1000)
+    time_to_two_percent(a.quick, a.two_percent_time)
 
 
 if __name__ == "__main__":
