@@ -35,24 +35,26 @@ tail no longer reaches f/f(0) = ``tail_depth`` inside the grid, the state is mov
 """
 from __future__ import annotations
 
-import json
 import sys
 import time
-from dataclasses import asdict, dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.integrate import BDF
 from scipy.special import logsumexp
 
 from . import diagnostics as dg
-from .dataset import (STATUS_FAILED, STATUS_NOT_CONVERGED, STATUS_OK, add_reduced_speed_coords,
-                      new_dataset, set_status, set_var)
+from .dataset import (
+    STATUS_FAILED,
+    STATUS_NOT_CONVERGED,
+    STATUS_OK,
+)
 from .grid.radial import RadialGrid
 from .operators.collision import CollisionOperator, Resolution
 from .operators.fokker_planck import FokkerPlanck
 from .solver import PRESETS as STEADY_PRESETS
 
-__all__ = ["relax", "RelaxPreset", "PRESETS", "ScalingDrift", "KineticRate", "progress_printer"]
+__all__ = ["PRESETS", "KineticRate", "RelaxPreset", "ScalingDrift", "progress_printer", "relax"]
 
 
 @dataclass(frozen=True)
@@ -148,7 +150,7 @@ class KineticRate:
         u = self.normalised(y)
         f = [np.exp(ui) for ui in u]
         Q, nu, J = self.op.evaluate(u, jac=jac)
-        self.nu = nu
+        self.nu, self.Q = nu, Q
         S = self.S
         dG = [[None] * S for _ in range(S)]
         if self.comoving:
@@ -296,6 +298,7 @@ class _Record:
     h_function: float
     f: np.ndarray          # (S, N) reduced f_i(c), unit integral over reduced velocity
     c: np.ndarray          # (S, N) reduced speeds of the nodes
+    frame_rate: float      # cooling frame: zeta = -2 d ln(lambda)/dt (nan with a bath)
 
 
 def _record(scene, rate: KineticRate, y, t) -> _Record:
@@ -304,7 +307,10 @@ def _record(scene, rate: KineticRate, y, t) -> _Record:
     u = rate.normalised(y)
     ell = float(y[-1]) if rate.comoving else 0.0
     lam = np.exp(ell)
-    Q = rate.op.evaluate(u)[0]
+    rhs = rate.evaluate(y)[0]
+    rate.evals -= 1                       # counted as an output evaluation
+    Q = rate.Q
+    frame = -2.0 * float(rhs[-1]) if rate.comoving else np.nan
     mom = [dg.moments(g, ui, m) for g, ui, m in zip(rate.grids, u, scene.masses)]
     Tg = np.array([mo.temperature for mo in mom])
     zeta = np.array([-lam * w @ q / (d * n * T) for w, q, n, T
@@ -316,7 +322,7 @@ def _record(scene, rate: KineticRate, y, t) -> _Record:
     fc = np.array([np.exp(ui) * si ** d / n for ui, si, n in zip(u, s, rate.n)])
     cc = np.array([g.nodes / si for g, si in zip(rate.grids, s)])
     return _Record(t, lam ** 2 * Tg, np.array([mo.a2 for mo in mom]),
-                   np.array([mo.a3 for mo in mom]), zeta, mass, H, fc, cc)
+                   np.array([mo.a3 for mo in mom]), zeta, mass, H, fc, cc, frame)
 
 
 def _regrid_reason(scene, rate, y, theta, c_max, p: RelaxPreset):
