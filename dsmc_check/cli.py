@@ -143,10 +143,21 @@ def _run(args, ctrl) -> int:
 
     try:
         scene = _prepare(args)
+        from kinetic.methods.dsmc_run import runner_for
+
         from . import homogeneous
-        ds = homogeneous.run(scene, particles=args.particles, time=args.time, seed=args.seed,
-                             progress=args.progress, replicas=args.replicas,
-                             allow_large=args.allow_large, on_sampled=_protect(ctrl))
+        driver = runner_for(scene)
+        if driver is homogeneous.run:
+            ds = homogeneous.run(scene, particles=args.particles, time=args.time,
+                                 seed=args.seed, progress=args.progress,
+                                 replicas=args.replicas, allow_large=args.allow_large,
+                                 on_sampled=_protect(ctrl))
+        else:   # the fixed-rate rule, the periodic box, the walled box
+            if args.replicas != 1:
+                raise ValueError(f"--replicas = {args.replicas}: replicas run the homogeneous "
+                                 "hard-sphere DSMC only")
+            ds = driver(scene, particles=args.particles, time=args.time, seed=args.seed,
+                        progress=args.progress)
     except (SceneError, ValueError, OSError) as exc:
         return _error(exc)
     ctrl.protect = True

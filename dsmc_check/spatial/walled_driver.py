@@ -34,7 +34,7 @@ from . import profiles as P
 from . import walls as W
 from .driver import DEFAULT_RADIUS_SPACINGS
 
-__all__ = ["DEFAULTS", "run_walled", "walled_dataset", "initial_state"]
+__all__ = ["DEFAULTS", "run", "run_walled", "walled_dataset", "initial_state"]
 
 #: default settings (any of them can be given to run_walled; the scene's [dsmc] particles,
 #: time, seed, burn_in, time_step (dt) and cell_size replace the defaults)
@@ -331,3 +331,13 @@ def walled_dataset(scene, res):
     D.set_status(ds, D.STATUS_OK, f"{int(res['n_sim'].sum())} simulated particles, weight "
                  f"{res['weight']:.4g}, {res['steps']} steps, outside {res['outside']}")
     return ds
+
+
+def run(scene, particles=None, time=None, seed=None, progress=None):
+    """The walled box of ``scene`` as a dataset (:func:`run_walled` then :func:`walled_dataset`),
+    with the signature of the other DSMC drivers; progress None: a bar only on a terminal."""
+    import sys
+    if progress is None:
+        progress = sys.stderr.isatty()
+    res = run_walled(scene, progress=bool(progress), particles=particles, time=time, seed=seed)
+    return walled_dataset(scene, res)

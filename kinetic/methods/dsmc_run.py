@@ -7,7 +7,11 @@ __all__ = ["run", "runner_for"]
 
 def runner_for(scene):
     """The DSMC driver function that treats ``scene``."""
-    if getattr(scene, "space", None) is not None:
+    space = getattr(scene, "space", None)
+    if space is not None and "walls" in space.boundaries:
+        from dsmc_check.spatial.walled_driver import run
+        return run
+    if space is not None:
         from dsmc_check.spatial import run
         return run
     if getattr(scene, "collision_rule", None) is not None and \
