@@ -335,6 +335,16 @@ def plot_dataset(ds, stem, var: str | None = None, x: str | None = None,
             if v == "temperature_ratio" and v not in ds:
                 v = "temperature"
             figs.append((v, _sweep_figure(ds, plt, v, x, hue)))
+    elif "height" in ds.dims:
+        from .plot_profiles import profile_figure, strip_figure
+        figs.append(("profiles", profile_figure(ds, plt, _title(ds))))
+        if "strip_pdf" in ds:
+            figs.append(("strips", strip_figure(ds, plt, _title(ds))))
+    elif "position" in ds:
+        from dsmc_check.spatial.plot import plot_snapshot
+        figs.append(("snapshot", plot_snapshot(ds)))
+        if "component_pdf" in ds:
+            figs.append(("pdf", _pdf_figure(ds, plt, "component")))
     elif method == "closure":
         figs.append(("temperature", _closure_figure(ds, plt)))
     else:
