@@ -19,7 +19,7 @@ def profile_figure(ds, plt, title: str):
     y = ds["height"].values
     species = [str(s) for s in ds["species"].values]
     panels = [("density_profile", "number density n_i(y) [1/area]", True),
-              ("temperature_profile", "partial temperature T_i(y) [T_w]", False)]
+              ("temperature_profile", "partial temperature T_i(y) [reduced units]", False)]
     if "temperature_ratio_profile" in ds:
         panels.append(("temperature_ratio_profile", "T_1(y) / T_2(y) [1]", False))
     fig, axes = plt.subplots(1, len(panels), figsize=(4.4 * len(panels), 3.8), squeeze=False)
@@ -31,7 +31,9 @@ def profile_figure(ds, plt, title: str):
                 _band(ax, y, ds[var].isel(species=k).values, e, label=f"species {sp}")
             ax.legend(fontsize=8)
         else:
-            _band(ax, y, ds[var].values, ds[err].values if err in ds else None, color="k")
+            v = ds[var].values
+            _band(ax, y, v, ds[err].values if err in ds else None, color="k")
+            ax.set_ylim(0.0, max(1.2, 1.5 * float(np.nanpercentile(v, 90))))
         ax.set_xlabel("height y [1]")
         ax.set_ylabel(lab)
         if logy:
