@@ -5,6 +5,10 @@ Crash safety: every task writes its own netCDF file atomically into ``<output>.p
 as it finishes; the file name carries a hash of the task (scene, method, preset, seed, DSMC
 settings, package version), so a rerun skips exactly the finished tasks and recomputes changed
 ones.  A failed task is recorded (status 2 and the message) and the sweep goes on.
+
+Continuation (default; ``continuation = false`` or ``--no-continuation`` turns it off): the
+grid tasks are handed out in the order of :mod:`.schedule`, each starting from its parent
+point's solution (:mod:`.continuation`); the other methods' tasks fill idle workers.
 """
 from __future__ import annotations
 
