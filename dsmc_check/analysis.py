@@ -14,6 +14,9 @@ a batch's value is the same function of the batch's averages.  Freely cooling sc
 temperatures first: per-snapshot ``T_1/T_2``, ``a2 = <c^4>/<c^4>_M - 1``, ``a3`` (c scaled by
 the snapshot's own ``T_i``), cooling rate, then time averages of these.  Their steady part
 estimates the homogeneous cooling state (PHYSICS.md 11); MSER is applied to the scaled series.
+
+``dataset`` is longer than 80 lines because it writes every estimate of the homogeneous DSMC
+with its CF attributes in one place (a flat list of variables, no logic to split).
 """
 from __future__ import annotations
 

@@ -4,6 +4,11 @@ sampling times, the centre-of-mass correction of white noise, moments and histog
 :func:`simulate` returns the raw per-sample records that :mod:`dsmc_check.analysis` turns into
 estimates; the driver (:mod:`dsmc_check.homogeneous`), the replicas, the fixed-rate rule and the
 relaxation runs all use it.  Model and random numbers: :mod:`dsmc_check.homogeneous`.
+
+``simulate`` is longer than 80 lines because its loop carries the accumulators of every
+observable between kernel calls (energy by collisions and bath, moments, histograms, majorant
+bounds); splitting it would pass them through a state object on every sampling interval, which
+is the next clean-up.
 """
 from __future__ import annotations
 

@@ -21,6 +21,11 @@ with probability proportional to ``|g|``; serial (partners cross chunk borders).
 Both apply the corrected collision rule (PHYSICS.md 2): with ``q = (g.s) s`` (s drawn with weight
 ``Theta(s.g)(s.g)``, dsmc_check.kernels.impact_vector),
 ``v_a' = v_a - (1 + alpha) mu_ba q``, ``v_b' = v_b + (1 + alpha) mu_ab q``.
+
+``collide_hard_sphere`` and ``collide_fixed_rate`` are longer than 80 lines because each is one
+compiled per-cell loop (selection, acceptance, the collision and the bookkeeping) whose state
+stays in registers; split into calls, numba would pass arrays with reference counting on every
+candidate.
 """
 from __future__ import annotations
 

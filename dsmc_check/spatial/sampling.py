@@ -12,6 +12,10 @@ Ranges (stated in the dataset attributes): C(r) on 32 logarithmic radii from L/3
 real interparticle spacing (above it the DSMC's absence of excluded volume does not matter);
 density grid of about one real spacing per bin (4 to 64 bins per axis), S(k) from a grid twice
 as fine, on shells |n| = 1 .. ng/2 (k = 2 pi n / L).
+
+``simulate`` is longer than 80 lines because its loop carries the accumulators of every spatial
+and velocity observable between engine steps; splitting it through a state object is the next
+clean-up.
 """
 from __future__ import annotations
 

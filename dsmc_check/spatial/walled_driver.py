@@ -22,6 +22,10 @@ the harmonic wall the snapshot also goes to one of ``phases`` bins of ``omega t 
 Known limit of the model near the moving wall: a cell that contains the wall at some instant
 has a smaller accessible area than the engine's uniform cell area, so collisions there are
 under-counted by up to that fraction (cells of height 0.25 and A = 1: the lowest 8 rows).
+
+``run_walled`` is longer than 80 lines because its loop carries the block accumulators of every
+profile and energy account between engine steps; splitting it through a state object is the next
+clean-up.
 """
 from __future__ import annotations
 

@@ -42,6 +42,11 @@ jumps at its wall collisions, accumulated in ``e_wall[i]`` (positions do not jum
 the rare fallback that puts a particle back on the wall adds its potential-energy change too).
 
 Random numbers: the xoshiro256** generator and ziggurat normals of ``dsmc_check.kernels``.
+
+The module is longer than 400 lines and ``_stream_one`` longer than 80 because all the wall
+kernels and their callees must live in one module (numba's cache does not track callees
+elsewhere) and one particle's flight, with every wall event of a step, is one compiled loop
+whose state stays in registers.
 """
 from __future__ import annotations
 

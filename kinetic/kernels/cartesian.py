@@ -17,6 +17,10 @@ Maxwellian is an exact fixed point of the discrete gain). Outside the grid the e
 value is capped at ``ucap`` (``CartesianGrid.cap``: one e-fold above the largest ln f on the
 grid's boundary ring), so a non-decaying
 tail can never blow up.
+
+``gain_loss_pair`` is longer than 80 lines because gain and loss share one compiled loop over
+the quadrature samples (the loss on exactly the samples of the gain), whose state stays in
+registers.
 """
 import math
 
