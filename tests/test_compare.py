@@ -83,10 +83,13 @@ def test_netcdf_round_trip(cmp, tmp_path):
 
 
 def test_failed_method_is_recorded(scene):
-    free = scene.with_field("bath.recipe", "none")
-    ds = compare(free, methods=("closure", "grid"), preset="draft")
+    """Elastic collisions with white noise have no steady state: both methods fail, the
+    failure is recorded with its reason, and the compare goes on."""
+    heated = scene.with_fields({"bath.recipe": "white_noise", "bath.noise": [1, 1],
+                                "collisions.restitution": 1.0})
+    ds = compare(heated, methods=("closure", "grid"), preset="draft")
     assert np.all(ds.status.values == STATUS_FAILED)
-    assert "grid" in ds.attrs["message"]
+    assert "grid" in ds.attrs["message"] and "closure" in ds.attrs["message"]
     assert "failed" in format_table(ds)
 
 
