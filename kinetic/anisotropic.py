@@ -360,39 +360,6 @@ def balance_residuals(scene, drv: Driving, grids, u):
     return mom_res, en_res
 
 
-def component_pdfs(grid, u, mass, mom, edges, sub=4):
-    """Marginal pdfs of v_x and v_y (each scaled to unit variance with its own axis temperature
-    around the drift) and of the reduced speed c = |v - u| / sqrt(2 T / m), as bin averages;
-    the interpolant is sampled at sub x sub midpoints per cell."""
-    x, y = grid.axes
-    off = (np.arange(sub) + 0.5) / sub - 0.5
-    xs = (x[:, None] + off[None, :] * grid.h[0]).ravel()
-    ys = (y[:, None] + off[None, :] * grid.h[1]).ravel()
-    XS, YS = np.meshgrid(xs, ys, indexing="ij")
-    f = np.exp(grid.log_f(u, XS, YS))
-    w = f * grid.weight / sub ** 2
-    w = w / w.sum()
-    T = mom["temperature_axis"]
-    zx = (XS - mom["drift"][0]) / np.sqrt(T[0] / mass)
-    zy = (YS - mom["drift"][1]) / np.sqrt(T[1] / mass)
-    width = np.diff(edges)
-    px = np.histogram(zx.ravel(), edges, weights=w.ravel())[0] / width
-    py = np.histogram(zy.ravel(), edges, weights=w.ravel())[0] / width
-    return px, py, f / f.sum()
-
-
-def speed_pdf(grid, u, mass, mom, edges, sub=4):
-    x, y = grid.axes
-    off = (np.arange(sub) + 0.5) / sub - 0.5
-    xs = (x[:, None] + off[None, :] * grid.h[0]).ravel()
-    ys = (y[:, None] + off[None, :] * grid.h[1]).ravel()
-    XS, YS = np.meshgrid(xs, ys, indexing="ij")
-    w = np.exp(grid.log_f(u, XS, YS))
-    w = w / w.sum()
-    c = np.hypot(XS - mom["drift"][0], YS - mom["drift"][1]) / np.sqrt(2 * mom["temperature"] / mass)
-    return np.histogram(c.ravel(), edges, weights=w.ravel())[0] / np.diff(edges)
-
-
 # ---------------------------------------------------------------- pipeline
 @dataclass
 class Solution:
@@ -621,15 +588,15 @@ def _dataset(scene, drv, p, preset, sols, best, err, grid_err, quad_err, mres, e
     mass_res = [(g.weight * np.exp(ui).sum() - n) / n
                 for g, ui, n in zip(fine.grids, fine.u, scene.densities)]
     set_var(ds, "mass_residual", "species", mass_res)
-    pdfs = [component_pdfs(g, ui, m, mo, COMPONENT_EDGES)
+    pdfs = [g.component_pdfs(ui, m, mo, COMPONENT_EDGES)
             for g, ui, m, mo in zip(fine.grids, fine.u, scene.masses, fine.moments)]
     set_var(ds, "marginal_pdf", ("species", "axis", "w_bin"),
-            [[px, py] for px, py, _ in pdfs],
+            [[px, py] for px, py in pdfs],
             long_name="pdf of one velocity component (v_k - u_k) / sqrt(T_i,k / m_i)")
-    set_var(ds, "component_pdf", ("species", "w_bin"), [0.5 * (px + py) for px, py, _ in pdfs],
+    set_var(ds, "component_pdf", ("species", "w_bin"), [0.5 * (px + py) for px, py in pdfs],
             comment="mean of the two axis marginals, each scaled by its own axis temperature")
     set_var(ds, "speed_pdf", ("species", "c_bin"),
-            [speed_pdf(g, ui, m, mo, SPEED_EDGES)
+            [g.speed_pdf(ui, m, mo, SPEED_EDGES)
              for g, ui, m, mo in zip(fine.grids, fine.u, scene.masses, fine.moments)])
     N = fine.grids[0].points
     ds.coords["node_x"] = ("node_x", np.arange(N))

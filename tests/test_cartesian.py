@@ -218,3 +218,21 @@ def test_balance_identities_of_the_bath_maxwellian_vanish():
     mres, eres = balance_residuals(sc, drv, grids, u)
     assert np.max(np.abs(mres)) < 1e-10
     assert np.max(np.abs(eres)) < 1e-5
+
+
+def test_marginal_pdfs_of_a_maxwellian_are_unit_gaussians():
+    from kinetic.dataset import COMPONENT_EDGES, SPEED_EDGES
+
+    g = CartesianGrid(24, (0.3, 0.0), (1.3, 0.8), 6.5)
+    u = g.maxwellian_log(1.0, 1.0, [0.845, 0.32], (0.3, 0.0))
+    mom = g.moments(u, 1.0)
+    px, py = g.component_pdfs(u, 1.0, mom, COMPONENT_EDGES)
+    z = 0.5 * (COMPONENT_EDGES[1:] + COMPONENT_EDGES[:-1])
+    gauss = np.exp(-z ** 2 / 2) / np.sqrt(2 * np.pi)
+    # bin averages of the Gaussian (midpoint value + curvature), sampling error ~1/32
+    assert np.max(np.abs(px - gauss)) < 1e-2 and np.max(np.abs(py - gauss)) < 1e-2
+    g = CartesianGrid(24, (0.3, 0.0), (1.3, 1.3), 6.5)      # isotropic: pdf 2 c exp(-c^2)
+    u = g.maxwellian_log(1.0, 1.0, 0.845, (0.3, 0.0))
+    ps = g.speed_pdf(u, 1.0, g.moments(u, 1.0), SPEED_EDGES)
+    c = 0.5 * (SPEED_EDGES[1:] + SPEED_EDGES[:-1])
+    assert np.max(np.abs(ps - 2 * c * np.exp(-c ** 2))) < 2e-2

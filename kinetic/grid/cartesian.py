@@ -108,3 +108,42 @@ class CartesianGrid:
         return {"density": float(n), "drift": np.array([ux, uy]),
                 "temperature_axis": np.array([Tx, Ty]), "temperature": float(T),
                 "a2": float(c4 - 1.0), "a3": float(-c6 + 3.0 * c4 - 2.0)}
+
+    def _subsample(self, u, sx, sy):
+        """The interpolant at sx x sy midpoints of every cell: (X, Y, normalised weights)."""
+        x, y = self.axes
+        pts = []
+        for c, h, sub in ((x, self.h[0], sx), (y, self.h[1], sy)):
+            off = (np.arange(sub) + 0.5) / sub - 0.5
+            pts.append((c[:, None] + off[None, :] * h).ravel())
+        XS, YS = np.meshgrid(*pts, indexing="ij")
+        w = np.exp(self.log_f(u, XS, YS))
+        return XS, YS, w / w.sum()
+
+    @staticmethod
+    def _sub(h, unit, edges, per_bin):
+        """Sub-samples per cell so that about ``per_bin`` fall into every bin along an axis."""
+        return int(max(4, np.ceil(per_bin * h / (unit * np.diff(edges).min()))))
+
+    def component_pdfs(self, u, mass, mom, edges):
+        """Bin-averaged marginal pdfs of (v_k - u_k) / sqrt(T_k / m) for k = x, y (each axis
+        scaled by its own temperature; ``mom`` from :meth:`moments`); the interpolant is
+        sampled finely enough along k that every bin holds several samples."""
+        T = mom["temperature_axis"]
+        out = []
+        for k in range(2):
+            unit = np.sqrt(T[k] / mass)
+            subs = [4, 4]
+            subs[k] = self._sub(self.h[k], unit, edges, 32)
+            XS, YS, w = self._subsample(u, *subs)
+            z = ((XS, YS)[k] - mom["drift"][k]) / unit
+            out.append(np.histogram(z.ravel(), edges, weights=w.ravel())[0] / np.diff(edges))
+        return tuple(out)
+
+    def speed_pdf(self, u, mass, mom, edges):
+        """Bin-averaged pdf of the reduced speed c = |v - u| / sqrt(2 T / m)."""
+        unit = np.sqrt(2 * mom["temperature"] / mass)
+        XS, YS, w = self._subsample(u, self._sub(self.h[0], unit, edges, 8),
+                                    self._sub(self.h[1], unit, edges, 8))
+        c = np.hypot(XS - mom["drift"][0], YS - mom["drift"][1]) / unit
+        return np.histogram(c.ravel(), edges, weights=w.ravel())[0] / np.diff(edges)
