@@ -432,7 +432,7 @@ def _preset(preset, overrides) -> CartesianPreset:
 
 def start_state(scene, drv: Driving):
     """Scale temperatures per axis (Maxwellian closure at the mean bath temperature, scaled by
-    (T_k / mean T_k)^(1/2)) and drifts F_i / (m_i beta_i) of the first solve."""
+    (T_k / mean T_k)^(1/2)) and drifts from ``closure_mobility`` of the first solve."""
     Tk = drv.axis_temperatures
     iso = scene if np.all(Tk == scene.bath_temperature) else \
         scene.with_field("bath.temperature", float(Tk.mean()))
@@ -441,8 +441,9 @@ def start_state(scene, drv: Driving):
         raise ValueError(f"the Maxwellian closure found no steady state ({cl.message})")
     # collisions isotropise part of the bath's anisotropy: start halfway (geometrically)
     theta = np.asarray(cl.temperature, float)[:, None] * np.sqrt(Tk / Tk.mean())[None, :]
-    drift = np.where(drv.friction[:, None] > 0, drv.accel / np.maximum(drv.friction, 1e-300)[:, None],
-                     0.0)
+    # drifts from the closure's linear response (Maxwellian mutual friction), not F/(m beta):
+    # with a partner species the mutual friction can cut the drift by an order of magnitude
+    drift = closure_mobility(iso, cl.temperature, drv) @ drv.force
     return theta, drift
 
 

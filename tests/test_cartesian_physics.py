@@ -123,6 +123,7 @@ def test_small_force_mobility_against_closure_linear_response():
 def _dsmc_vs_grid(sc, particles, time, keys):
     dsmc = pytest.importorskip("dsmc_check.homogeneous")
     ds = an.solve(sc, "draft")
+    assert "not converged" not in ds.attrs["message"]
     ref = dsmc.run(sc, particles=particles, time=time, seed=3, progress=False)
     out = {}
     for k in keys:
