@@ -333,7 +333,7 @@ def _regrid_reason(scene, rate, y, theta, c_max, p: RelaxPreset):
         if not (theta[i] / p.regrid_factor < T < theta[i] * p.regrid_factor):
             return f"species {i}: T = {T:.4g} left the grid's scale {theta[i]:.4g}"
         reach = dg.depth_speed(g, ui, scene.masses[i], theta[i], p.tail_depth)
-        if (reach > c_max[i] * 1.0001 or ui[-1] > ui[-2]) and c_max[i] < 40.0:
+        if (reach > c_max[i] * 1.0001 or ui[-1] > ui[-2] + 0.5) and c_max[i] < 40.0:
             return f"species {i}: tail beyond the grid end"
     return None
 
@@ -486,7 +486,7 @@ def _relax(scene, t_end, out_times, p, preset_name, progress, initial, steady_to
                 h = min(0.01 * t_end, 0.1 * float(np.min(atol / (np.abs(rate(t, y)) + 1e-300))))
             solver = BDF(rate, t, y, t_end, rtol=1e-12, atol=atol, jac=rate.jac,
                          first_step=min(h, t_end - t), vectorized=False)
-            reason, done_early = None, False
+            reason, done_early, seg_steps = None, False, 0
             while solver.status == "running":
                 y_old, t_old = solver.y.copy(), solver.t
                 msg = solver.step()
@@ -506,7 +506,10 @@ def _relax(scene, t_end, out_times, p, preset_name, progress, initial, steady_to
                     if max(np.max(np.abs(a) / b) for a, b in zip(dy, rate.nu)) < steady_tol:
                         done_early = True
                         break
-                reason = _regrid_reason(scene, rate, y, theta, c_max, p)
+                seg_steps += 1
+                # at least 3 steps on a grid (a flat floor-level tail must not thrash)
+                reason = (_regrid_reason(scene, rate, y, theta, c_max, p) if seg_steps >= 3
+                          else None)
                 if reason is not None:
                     break
                 solver.atol = _atol(scene, rate, y, p)
