@@ -345,7 +345,9 @@ def _regrid(scene, rate, y, p: RelaxPreset):
                       for g, ui, m in zip(rate.grids, u, scene.masses)])
     reach = [dg.depth_speed(g, ui, m, t, p.tail_depth)
              for g, ui, m, t in zip(rate.grids, u, scene.masses, theta)]
-    c_max = _c_max(reach, p)
+    # as the steady solver sizes its grids (1.05 x the depth speed), so that a relaxation
+    # that ends at a steady state ends on grids like the steady solver's
+    c_max = np.clip(1.05 * np.asarray(reach, float), p.c_min, 40.0)
     grids = _grids(scene, theta, c_max, p.points)
     y_new = [og.log_f(ui, ng.nodes) for og, ui, ng in zip(rate.grids, u, grids)]
     if rate.comoving:
