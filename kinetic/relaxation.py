@@ -333,7 +333,7 @@ def _regrid_reason(scene, rate, y, theta, c_max, p: RelaxPreset):
         if not (theta[i] / p.regrid_factor < T < theta[i] * p.regrid_factor):
             return f"species {i}: T = {T:.4g} left the grid's scale {theta[i]:.4g}"
         reach = dg.depth_speed(g, ui, scene.masses[i], theta[i], p.tail_depth)
-        if (reach > c_max[i] * 1.0001 or ui[-1] > ui[-2]) and c_max[i] < 40.0:
+        if (reach > c_max[i] * 1.0001 or ui[-1] > ui[-2] + 0.5) and c_max[i] < 40.0:
             return f"species {i}: tail beyond the grid end"
     return None
 
@@ -345,7 +345,9 @@ def _regrid(scene, rate, y, p: RelaxPreset):
                       for g, ui, m in zip(rate.grids, u, scene.masses)])
     reach = [dg.depth_speed(g, ui, m, t, p.tail_depth)
              for g, ui, m, t in zip(rate.grids, u, scene.masses, theta)]
-    c_max = _c_max(reach, p)
+    # as the steady solver sizes its grids (1.05 x the depth speed), so that a relaxation
+    # that ends at a steady state ends on grids like the steady solver's
+    c_max = np.clip(1.05 * np.asarray(reach, float), p.c_min, 40.0)
     grids = _grids(scene, theta, c_max, p.points)
     y_new = [og.log_f(ui, ng.nodes) for og, ui, ng in zip(rate.grids, u, grids)]
     if rate.comoving:
@@ -486,7 +488,7 @@ def _relax(scene, t_end, out_times, p, preset_name, progress, initial, steady_to
                 h = min(0.01 * t_end, 0.1 * float(np.min(atol / (np.abs(rate(t, y)) + 1e-300))))
             solver = BDF(rate, t, y, t_end, rtol=1e-12, atol=atol, jac=rate.jac,
                          first_step=min(h, t_end - t), vectorized=False)
-            reason, done_early = None, False
+            reason, done_early, seg_steps = None, False, 0
             while solver.status == "running":
                 y_old, t_old = solver.y.copy(), solver.t
                 msg = solver.step()
@@ -506,7 +508,10 @@ def _relax(scene, t_end, out_times, p, preset_name, progress, initial, steady_to
                     if max(np.max(np.abs(a) / b) for a, b in zip(dy, rate.nu)) < steady_tol:
                         done_early = True
                         break
-                reason = _regrid_reason(scene, rate, y, theta, c_max, p)
+                seg_steps += 1
+                # at least 3 steps on a grid (a flat floor-level tail must not thrash)
+                reason = (_regrid_reason(scene, rate, y, theta, c_max, p) if seg_steps >= 3
+                          else None)
                 if reason is not None:
                     break
                 solver.atol = _atol(scene, rate, y, p)
