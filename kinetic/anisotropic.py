@@ -323,11 +323,11 @@ def balance_residuals(scene, drv: Driving, grids, u):
     larger of the bath injection 2 n_i D_k and the collisional turnover (sum over pairs of
     |moment|), the momentum residual relative to n_i beta_i <v_k^2>^(1/2) + |collisional|."""
     from .kernels.cartesian import weak_moments_pair
-    from .operators.quadrature import impact_moment
+    from .physics import angular_b
 
     S = scene.n_species
     m = scene.masses
-    b3, b5 = impact_moment(2, 3), impact_moment(2, 5)
+    b3, b5 = angular_b(3, 2), angular_b(5, 2)
     c4 = b3 - b5
     a4 = b5 - c4
     pts = []

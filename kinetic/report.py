@@ -41,6 +41,8 @@ def _fmt(x) -> str:
 def _species_table(ds, lines, indent="  ") -> None:
     cols = [n for n in ("mass", "concentration", "temperature", "a2", "a3", "cooling_rate")
             if n in ds and ds[n].dims == ("species",)]
+    if cols == [c for c in ("mass", "concentration") if c in cols]:
+        return      # only the scene's parameters: a sweep, whose results have more dimensions
     lines.append(f"{indent}{'species':<12}" + "".join(f" {c:>20}" for c in cols))
     for i, sp in enumerate(ds["species"].values):
         row = f"{indent}{str(sp):<12}"
@@ -51,7 +53,7 @@ def _species_table(ds, lines, indent="  ") -> None:
                 v += f" ± {float(ds[err].values[i]):.1g}"
             row += f" {v:>20}"
         lines.append(row)
-    if "temperature_ratio" in ds and ds["temperature_ratio"].ndim == 0:
+    if "temperature_ratio" in ds and ds["temperature_ratio"].ndim == 0:  # (not in sweeps)
         r = f"{indent}T_1/T_2 = {_fmt(ds['temperature_ratio'].values)}"
         for e in ("temperature_ratio_stderr", "temperature_ratio_error"):
             if e in ds and ds[e].ndim == 0:
@@ -80,11 +82,11 @@ def summary(ds) -> str:
         lines.append(_status_line(ds))
     other = [d for d in ds.dims if d not in ("species", "method", "c_bin", "w_bin", "c_tail",
                                              "node", "nv")]
-    if "species" in ds.coords and "method" in ds.dims and not other:
+    if "species" in ds.coords and "method" in ds.dims:
         for m in ds["method"].values:
             lines.append(f"  {m}:")
             _species_table(ds.sel({"method": m}), lines, indent="    ")
-    elif "species" in ds.coords and not other:
+    elif "species" in ds.coords:
         _species_table(ds, lines)
     for d in other:
         if d in ds.coords and ds[d].ndim == 1 and np.issubdtype(ds[d].dtype, np.number):

@@ -39,8 +39,8 @@ def main(args) -> int:
         raise UserError(str(exc)) from None
     if show:
         sys.stderr.write("\n")
-    from ..report import grid_report
-    print(grid_report(ds, scene))
+    from ..report import grid_report, summary
+    print(grid_report(ds, scene) if "closure_temperature" in ds.attrs else summary(ds))
     status = int(ds["status"])
     write_result(ds, out, args.overwrite)
     return EXIT_OK if status == 0 else EXIT_NOT_CONVERGED

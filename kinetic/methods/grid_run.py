@@ -71,8 +71,13 @@ def _other_steady(scene, rep, preset, progress, options):
     if unknown:
         raise SolverError(f"option(s) {', '.join(unknown)} apply to the radial driven solver "
                           "only")
-    preset = preset or (scene.grid or {}).get("preset", "standard")
-    if progress is True or progress is False:
+    # the Cartesian solver's standard preset takes minutes: draft is its default
+    preset = preset or (scene.grid or {}).get("preset", "draft" if rep == "cartesian" else
+                                               "standard")
+    if progress is True:
+        from ..progress import newton_printer
+        progress = newton_printer()
+    elif progress is False:
         progress = None
     if rep == "cartesian":
         from ..anisotropic import solve as cartesian_solve

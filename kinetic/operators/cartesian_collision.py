@@ -37,7 +37,8 @@ import numpy as np
 
 from ..kernels.cartesian import gain_loss_pair
 from .collision import pair_extra_points
-from .quadrature import ImpactRule, impact_moment
+from ..physics import angular_b
+from .quadrature import ImpactRule
 
 
 @dataclass(frozen=True)
@@ -92,7 +93,7 @@ class _Pair:
         self.im = (imp.sx.copy(), imp.sy.copy(), imp.W.copy())
         self.centre = np.asarray(grids[j].centre, float)
         # momentum-transfer prefactor of the weak form: -(1+alpha) m_i mu_ji sigma B_3
-        self.pref = -(1.0 + alpha) * mi * mj / (mi + mj) * self.sig * impact_moment(2, 3)
+        self.pref = -(1.0 + alpha) * mi * mj / (mi + mj) * self.sig * angular_b(3, 2)
 
 
 class CartesianCollisionOperator:
@@ -111,7 +112,7 @@ class CartesianCollisionOperator:
         self.calls = 0
         self.corrections = {}
         self.weak_transfer = {}
-        self.b1 = impact_moment(2, 1)
+        self.b1 = angular_b(1, 2)
 
     def raw_pair(self, u, p):
         """Uncorrected gain, loss frequency and |g| g partner density of pair ``p``."""
