@@ -378,3 +378,12 @@ def test_fuzz_raw_text_files(tmp_path_factory, text):
         # one line that says what is wrong: not TOML, or the field, its value and the range
         assert "\n" not in msg
         assert re.match(r"^(scene file .*: not valid TOML|[\w\[\].]+( = .+)?: \S)", msg), msg
+
+
+def test_grid_table_names_the_solver_presets_and_representations():
+    from kinetic.grid.presets import PRESETS
+    from kinetic.plan import REPRESENTATIONS
+    from kinetic.scene.parse import GRID_PRESETS, GRID_REPRESENTATIONS
+    assert tuple(PRESETS) == GRID_PRESETS and REPRESENTATIONS == GRID_REPRESENTATIONS
+    with pytest.raises(SceneError, match="grid.preset"):
+        load_scene("paper_default").with_field("grid.preset", "ultra")

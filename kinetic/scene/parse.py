@@ -22,6 +22,11 @@ from .space import (RULE_KEYS, check_walls_bath, parse_collision_rule, parse_spa
 __all__ = ["scene_fields", "GRID_KEYS", "DSMC_KEYS", "TOP_KEYS", "SYSTEM_KEYS", "SPECIES_KEYS",
            "COLLISION_KEYS", "BATH_KEYS"]
 
+#: the grid solver's accuracy presets (kinetic.grid.presets.PRESETS; a test keeps them equal)
+GRID_PRESETS = ("quick", "draft", "standard", "fine")
+#: representations of the velocity distribution (kinetic.plan.REPRESENTATIONS)
+GRID_REPRESENTATIONS = ("auto", "radial", "cartesian")
+
 # Optional numeric-settings tables: key -> (kind, lower bound, lower-bound open?)
 GRID_KEYS = {
     "preset": ("str", None, None), "points": ("int", 12, False),
@@ -80,8 +85,12 @@ def scene_fields(d: Mapping, name: str) -> dict:
             raise field_error("system.collision_time", tau_c, "gives non-finite densities")
     species = tuple(Species(names[i], float(m[i]), float(s[i]), float(n[i]), numbers[i],
                             forces[i]) for i in range(S))
+    grid = settings_table(d.get("grid"), GRID_KEYS, "grid")
+    for key, allowed in (("preset", GRID_PRESETS), ("representation", GRID_REPRESENTATIONS)):
+        if key in grid and grid[key] not in allowed:
+            raise field_error(f"grid.{key}", grid[key], f"allowed values: {', '.join(allowed)}")
     return dict(name=name, dimension=dim, species=species, restitution_matrix=alpha, bath=bath,
-                collision_time=tau_c, grid=settings_table(d.get("grid"), GRID_KEYS, "grid"),
+                collision_time=tau_c, grid=grid,
                 dsmc=settings_table(d.get("dsmc"), DSMC_KEYS, "dsmc"), description=description,
                 space=space, collision_rule=rule, initial=parse_initial(d.get("initial"), S, dim))
 
