@@ -7,13 +7,11 @@ the mass-aware thermal wall; temperature m_i T_w with the printed mass-blind wal
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
 import pytest
 from scipy import optimize, stats
 
-os.environ.setdefault("NUMBA_CACHE_DIR", "/tmp/nbcache")
 
 from dsmc_check.spatial import walls as W  # noqa: E402
 

@@ -8,12 +8,10 @@ errors; particle numbers and confinement; the elastic harmonic wall of tiny ampl
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
 import pytest
 
-os.environ.setdefault("NUMBA_CACHE_DIR", "/tmp/nbcache")
 
 from kinetic.scene import Scene, SceneError  # noqa: E402
 from dsmc_check.spatial import profiles as P  # noqa: E402

@@ -78,31 +78,22 @@ def _finished(path: str, retry_failed: bool) -> bool:
         return False
 
 
-class _Progress:
-    """Progress bar over tasks on stderr (only when stderr is a terminal)."""
+class _TaskBar:
+    """Tasks done and failed on the project's progress bar (:class:`kinetic.progress.Bar`)."""
 
-    def __init__(self, total: int, enabled: bool, stream=sys.stderr):
-        self.total, self.enabled, self.stream = total, enabled, stream
-        self.n = self.failed = 0
-        self.t0 = time.perf_counter()
+    def __init__(self, total: int, enabled: bool):
+        from ..progress import Bar
+        self.bar, self.total, self.n, self.failed = Bar(total, enabled, label="  ", every=0.0), \
+            total, 0, 0
 
     def update(self, failed: bool) -> None:
         self.n += 1
         self.failed += bool(failed)
-        if not self.enabled:
-            return
-        frac = self.n / max(1, self.total)
-        bar = "#" * int(30 * frac) + "-" * (30 - int(30 * frac))
-        el = time.perf_counter() - self.t0
-        eta = el / frac - el if frac > 0 else float("nan")
-        self.stream.write(f"\r  [{bar}] {self.n}/{self.total} tasks, {self.failed} failed, "
-                          f"{el:.0f} s elapsed, ~{eta:.0f} s left ")
-        self.stream.flush()
+        self.bar.update(self.n, f"{self.n}/{self.total} tasks, {self.failed} failed,")
 
     def close(self) -> None:
-        if self.enabled and self.n:
-            self.stream.write("\n")
-            self.stream.flush()
+        if self.n:
+            self.bar.close()
 
 
 @dataclass
@@ -179,7 +170,7 @@ def run_sweep(sw: Sweep, output, engine=None, progress: bool | None = None,
         engine = make_engine("pool")
     cont = sw.continuation if continuation is None else bool(continuation)
     feed = Schedule(sw, todo, tasks, continuation=cont)
-    bar = _Progress(len(todo), sys.stderr.isatty() if progress is None else progress)
+    bar = _TaskBar(len(todo), sys.stderr.isatty() if progress is None else progress)
     done = failed = lost = 0
     results: dict = {}
     try:
