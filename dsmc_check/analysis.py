@@ -8,12 +8,12 @@ values and their batches pooled for the standard errors (batches of different re
 independent), and the scatter of the per-replica estimates is checked against their own
 errors.
 
-Driven scenes: observables are nonlinear functions of time-averaged moments (PHYSICS.md 5);
+Driven scenes: observables are nonlinear functions of time-averaged moments (docs/physics.md#observables);
 a batch's value is the same function of the batch's averages.  Freely cooling scenes
 (``recipe = "none"``, inelastic): the temperature decays, so each snapshot is scaled by its own
 temperatures first: per-snapshot ``T_1/T_2``, ``a2 = <c^4>/<c^4>_M - 1``, ``a3`` (c scaled by
 the snapshot's own ``T_i``), cooling rate, then time averages of these.  Their steady part
-estimates the homogeneous cooling state (PHYSICS.md 11); MSER is applied to the scaled series.
+estimates the homogeneous cooling state (docs/physics.md#cooling-state); MSER is applied to the scaled series.
 
 ``dataset`` is longer than 80 lines because it writes every estimate of the homogeneous DSMC
 with its CF attributes in one place (a flat list of variables, no logic to split).
@@ -40,10 +40,10 @@ def estimates(system, mom, ecoll, w4, ebath, dt):
 
     ``mom`` (..., S, 3) mean ``<|v|^2>, <|v|^4>, <|v|^6>``; ``ecoll``, ``w4``, ``ebath`` (..., S)
     mean per-interval sums (interval length ``dt``).  Returns a dict of arrays (..., S) or (...):
-    T_i = m_i <v^2>/d; T_1/T_2; a2, a3 (PHYSICS.md 5); cooling rate zeta_i from
+    T_i = m_i <v^2>/d; T_1/T_2; a2, a3 (docs/physics.md#observables); cooling rate zeta_i from
     ``zeta_i T_i = -2 dE_coll,i / (d N_i dt)``; bath power per particle ``dE_bath,i/(N_i dt)``;
     energy_residual (``zeta_i T_i + 2 beta_i T_i - 2 m_i D_i``) / ``(2 m_i D_i)`` and
-    fourth_moment_residual of PHYSICS.md 9 relative to ``4 (d+2) D_i <v^2>``.
+    fourth_moment_residual of docs/physics.md#exact-identities relative to ``4 (d+2) D_i <v^2>``.
     """
     d = system.dimension
     m = system.masses
@@ -70,7 +70,7 @@ def estimates(system, mom, ecoll, w4, ebath, dt):
 
 def _general_estimates(system, x, dt):
     """:func:`estimates` plus per-axis temperatures ``m_i <(v_k - u_ik)^2>`` and drift
-    velocities ``u_ik`` for a general bath, whose energy balance (PHYSICS.md 12) is
+    velocities ``u_ik`` for a general bath, whose energy balance (docs/physics.md#anisotropy) is
     ``zeta_i T_i = (2/d) (beta_i (sum_k T_k - m_i <|v|^2>) + F_i . u_i)`` with the bath-frame
     ``<|v|^2> = <|v - u_i|^2> + |u_i|^2``."""
     est = estimates(system, x["mom"], x["ecoll"], x["w4"], x["ebath"], dt)

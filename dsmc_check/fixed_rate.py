@@ -13,7 +13,7 @@ is the exact Ornstein-Uhlenbeck propagator applied lazily per particle (dsmc_che
 
 Each particle thus takes part in collisions at the mean rate ``2 / tau_c`` (as initiator and as
 partner); the effective pair kernel is ``|g| (1/gbar(v) + 1/gbar(w)) / (N tau_c)``,
-``gbar(v) = <|v - w|>_w`` (SPATIAL.md), not the hard-sphere ``|g|``.  ``tau_c`` is the scene's
+``gbar(v) = <|v - w|>_w`` (docs/spatial.md), not the hard-sphere ``|g|``.  ``tau_c`` is the scene's
 ``[collisions] collision_time`` when its rule is "fixed_rate", else the scene's hard-sphere mean
 free time (or the ``collision_time`` argument of :func:`run`).
 

@@ -1,16 +1,16 @@
 """Homogeneous DSMC driver: continuous-time particle simulation of a driven granular mixture.
 
-``run(scene)`` simulates the spatially homogeneous Kac/Boltzmann dynamics of PHYSICS.md:
+``run(scene)`` simulates the spatially homogeneous Kac/Boltzmann dynamics of docs/physics.md:
 smooth inelastic hard disks/spheres (corrected collision rule, section 2) in a heat bath
 (Ornstein-Uhlenbeck recipes 1, 2, white noise, or none; section 4), and returns the shared
-dataset schema (CONTRACT.md, method "dsmc").
+dataset schema (the dataset schema of kinetic.dataset, method "dsmc").
 
 Model of the finite system (reduced units of the scene):
 * ``N_i = round(x_i N)`` particles of species i (at least 2), velocities only (homogeneous);
   simulated volume ``V = N / n`` (n the total number density), so pair (a in i, b in j)
   collides at rate ``sigma_ij^(d-1) B_1 |v_a - v_b| / V`` and there are ``N_i N_j``
   (``N_i (N_i - 1)/2`` for i = j) pairs: the Kac master equation whose N -> infinity limit is
-  the Boltzmann equation of PHYSICS.md section 3.
+  the Boltzmann equation of docs/physics.md#collision-integral.
 * No time step: collisions by Poisson thinning at a majorant rate (kernels.event_loop), the
   bath by its exact propagator, applied lazily per particle.
 * Every ``sample_interval`` all particles are advanced to the sampling time and the moments

@@ -1,6 +1,6 @@
 """Numba kernels of the homogeneous DSMC (all ``@njit``, one set of JIT options).
 
-Physics: ``shared/PHYSICS.md`` section 2 (corrected binary collision rule), section 4 (exact
+Physics: ``docs/physics.md#collision-rule (corrected binary collision rule), section 4 (exact
 Ornstein-Uhlenbeck bath update), section 5 (observables).  Units are the scene's reduced units
 (``T_b``, reference mass and diameter; velocities in sqrt(T_b / reference mass)).
 
@@ -197,7 +197,7 @@ def _xo_normal(s0, s1, s2, s3, ki, wi, fi):
 @njit(**JIT_INLINE)
 def ou_factors(beta, var, diff, dt):
     """``(e, sd)`` of the exact bath update over ``dt`` per Cartesian component,
-    ``v <- e v + sd xi`` (PHYSICS.md 4): friction bath ``e = e^(-beta dt)``,
+    ``v <- e v + sd xi`` (docs/physics.md#heat-bath): friction bath ``e = e^(-beta dt)``,
     ``sd = sqrt(var (1 - e^2))``; white noise (``beta = 0``) ``e = 1``, ``sd = sqrt(2 D dt)``
     (0 without a bath).  For beta dt ~ 1e-3 computing 1 - e^2 directly has a relative rounding
     error ~1e-13, and for beta dt -> 0 the absolute error of the (vanishing) noise amplitude is
@@ -220,7 +220,7 @@ def ou_decay(beta, dt):
 def ou_advance_general(state, a, t, beta, sqvar, drift, mass, rs, ki, wi, fi):
     """Exact bath update of particle ``a`` with a per-axis bath temperature and a constant force.
 
-    Langevin equation per Cartesian component k (PHYSICS.md 12, recipe 1 or 2 with
+    Langevin equation per Cartesian component k (docs/physics.md#anisotropy, recipe 1 or 2 with
     ``beta = beta_i``): ``dv_k = (F_k / m - beta v_k) dt + sqrt(2 beta T_k / m) dW``, solved
     exactly over ``dt``: ``v_k <- e v_k + u_k (1 - e) + sqrt(T_k/m) sqrt(1 - e^2) xi``,
     ``e = e^(-beta dt)``, ``u_k = F_k / (m beta)`` the drift velocity (``drift[k]``),
@@ -246,7 +246,7 @@ def ou_advance_general(state, a, t, beta, sqvar, drift, mass, rs, ki, wi, fi):
 def ou_advance(state, a, t, beta, var, diff, mass, rs, ki, wi, fi):
     """Advance particle ``a`` from its last-update time ``state[a, d]`` to ``t`` exactly.
 
-    Friction bath (recipes 1, 2; PHYSICS.md 4), per Cartesian component:
+    Friction bath (recipes 1, 2; docs/physics.md#heat-bath), per Cartesian component:
     ``v <- v e^(-beta dt) + sqrt(var (1 - e^(-2 beta dt))) xi``, ``var = D/beta = T_b/m``.
     White noise (``beta = 0``, ``diff = D > 0``): ``v <- v + sqrt(2 D dt) xi``.
     No bath: free flight (velocity unchanged).  ``xi`` standard normals from ``rs``.
@@ -275,7 +275,7 @@ def impact_vector(g, gnorm, u1, u2, q):
     ``q = cos(theta) (cos(theta) g + sin(theta) g_perp)``.
     d = 3: hard-sphere scattering is isotropic, ``g - 2 (g.s) s = |g| n`` with ``n`` uniform on
     the unit sphere (``n_z = 2 u1 - 1``, azimuth ``2 pi u2``), so ``q = (g - |g| n) / 2``.
-    Both follow from ``int ds Theta(s.g)(s.g) = B_1 |g|`` (PHYSICS.md 3).
+    Both follow from ``int ds Theta(s.g)(s.g) = B_1 |g|`` (docs/physics.md#collision-integral).
     """
     d = g.shape[0]
     if d == 2:
@@ -294,7 +294,7 @@ def impact_vector(g, gnorm, u1, u2, q):
 
 @njit(**JIT_INLINE)
 def collide(state, a, b, q, alpha, mu_ab, mu_ba):
-    """Apply the corrected inelastic collision rule (PHYSICS.md 2) to particles a, b.
+    """Apply the corrected inelastic collision rule (docs/physics.md#collision-rule) to particles a, b.
 
     With ``q = (g.s) s``, ``g = v_a - v_b``, ``mu_ab = m_a/(m_a+m_b)``, ``mu_ba = m_b/(m_a+m_b)``:
     ``v_a' = v_a - (1+alpha) mu_ba q``,  ``v_b' = v_b + (1+alpha) mu_ab q``.
@@ -409,7 +409,7 @@ def event_loop(t, t_end, state, offsets, masses, beta, var, diff, sqvar, drift, 
 
     Accumulators (updated in place): ``e_coll[i]``, ``e_bath[i]`` energy change of species i by
     collisions / by the bath, ``w4_coll[i]`` change of ``sum |v|^4`` by collisions (v^4 balance,
-    PHYSICS.md 9); ``n_coll[p]``, ``n_cand[p]`` accepted / candidate events; ``n_exceed[p]``,
+    docs/physics.md#exact-identities); ``n_coll[p]``, ``n_cand[p]`` accepted / candidate events; ``n_exceed[p]``,
     ``n_raise[p]``; ``gmax_seen[p]`` largest ``|g|`` met.
     """
     d = state.shape[1] - 1
@@ -588,12 +588,12 @@ def sample_moments(state, offsets, shift, speed_edges_max, n_speed, comp_edges_m
 
     ``moments[i] = (<|w|^2>, <|w|^4>, <|w|^6>)`` of species i with ``w = v - shift[i]``
     (velocity^k units): ``shift`` zero gives bath-frame moments (bit for bit: ``v - 0.0 = v``),
-    the species' mean velocity ``u_i`` gives peculiar moments (PHYSICS.md 5).
+    the species' mean velocity ``u_i`` gives peculiar moments (docs/physics.md#observables).
     Histograms (added to the int64 counters) of the reduced speed ``c = |v| / sqrt(2 T_i/m_i)`` on
     ``n_speed`` equal bins of [0, speed_edges_max) and of every Cartesian component
     ``w = v_x / sqrt(T_i/m_i)`` on ``n_comp`` equal bins of [-comp_edges_max, comp_edges_max),
     where ``T_i = m_i <|v|^2>/d`` is the snapshot's own temperature (so the scaled component has
-    unit variance in every snapshot, PHYSICS.md 5).  Values outside the range are not binned
+    unit variance in every snapshot, docs/physics.md#observables).  Values outside the range are not binned
     (the pdf normalisation uses the total count).
     """
     d = state.shape[1] - 1

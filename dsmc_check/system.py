@@ -1,6 +1,6 @@
 """The finite particle system of the homogeneous DSMC: counts, volume, pair types, bath arrays.
 
-Model (PHYSICS.md 1-4, 12): ``N_i = round(x_i N)`` particles of species i (at least 2, else
+Model (docs/physics.md#model and docs/physics.md#heat-bath and docs/physics.md#anisotropy): ``N_i = round(x_i N)`` particles of species i (at least 2, else
 refused), volume ``V = N / n``; pair type p = (i, j) with ``P_p`` pairs and rate constant
 ``K_p = sigma_ij^(d-1) B_1 / V`` per unit relative speed.  Bath: friction ``beta_i``,
 diffusion ``D_i``, stationary variance ``T_b / m_i``; optionally per-axis bath temperatures
@@ -18,7 +18,7 @@ __all__ = ["System", "build_system", "system_from_scene", "particle_counts", "sc
 
 
 def _angular_b1(d: int) -> float:
-    """``B_1 = pi^((d-1)/2) / Gamma((d+1)/2)`` (2 in 2-D, pi in 3-D), PHYSICS.md 3."""
+    """``B_1 = pi^((d-1)/2) / Gamma((d+1)/2)`` (2 in 2-D, pi in 3-D), docs/physics.md#collision-integral."""
     return math.pi ** ((d - 1) / 2) / math.gamma((d + 1) / 2)
 
 
@@ -122,9 +122,9 @@ def build_system(dimension, masses, diameters, densities, restitution, friction,
                  particles: int, axis_temperatures=None, forces=None, names=None) -> System:
     """Particle system for plain arrays (scene-independent helper).
 
-    ``friction`` = beta_i, ``diffusion`` = D_i (PHYSICS.md 4).  ``N_i = round(x_i N)``, at
+    ``friction`` = beta_i, ``diffusion`` = D_i (docs/physics.md#heat-bath).  ``N_i = round(x_i N)``, at
     least 2 per species (else ValueError, :func:`particle_counts`); ``V = N_total / sum n_i``.
-    Optional (PHYSICS.md 12, friction baths only): ``axis_temperatures`` (d,) bath temperature
+    Optional (docs/physics.md#anisotropy, friction baths only): ``axis_temperatures`` (d,) bath temperature
     per axis ``T_k`` (stationary variance ``T_k / m_i`` per component), ``forces`` (S, d)
     constant force ``F_i`` (drift ``F_i / (m_i beta_i)``).
     """

@@ -2,7 +2,7 @@
 
     solve(scene, preset="standard", progress=None) -> xarray.Dataset (shared schema)
 
-For scenes the radial grids cannot hold (PHYSICS.md section 12): a bath temperature per axis
+For scenes the radial grids cannot hold (docs/physics.md#anisotropy): a bath temperature per axis
 (recipe 1 or 2, T_b = diag(T_x, T_y)), a constant force F_i per species, an anisotropic or
 drifting initial state. Unknowns u_i = ln f_i on one Cartesian grid per species
 (``grid.cartesian``), operators ``operators.cartesian_collision`` and ``operators.cartesian_fp``.
@@ -107,7 +107,7 @@ def driving(scene, axis_temperatures=None, forces=None) -> Driving:
 
 def closure_mobility(scene, temperatures=None, drv: Driving | None = None) -> np.ndarray:
     """Linear response of the drifts to small forces at the closure level (Maxwellians at T_i
-    with small drifts u_i; PHYSICS.md 12). Momentum balance of species i (d = 2):
+    with small drifts u_i; docs/physics.md#anisotropy). Momentum balance of species i (d = 2):
 
         n_i F_i - n_i m_i beta_i u_i - sum_{j != i} K_ij (u_i - u_j) = 0,
         K_ij = 2 (1 + alpha_ij) m_i m_j / (m_i + m_j) sigma_ij n_i n_j s_ij sqrt(pi / 2),
@@ -312,7 +312,7 @@ def newton_krylov(problem, u0, tol=1e-9, max_newton=30, progress=None, eta_max=0
 
 # ---------------------------------------------------------------- diagnostics
 def balance_residuals(scene, drv: Driving, grids, u):
-    """Exact per-axis moment identities of a steady state (PHYSICS.md 9 and 12 analogues):
+    """Exact per-axis moment identities of a steady state (docs/physics.md#exact-identities and docs/physics.md#anisotropy analogues):
 
         momentum:  sum_j int m v_k J_ij + n_i (F_k - m beta <v_k>) = 0,
         energy:    sum_j int v_k^2 J_ij + n_i (2 D_k - 2 beta <v_k^2> + 2 a_k <v_k>) = 0,

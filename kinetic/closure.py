@@ -1,13 +1,13 @@
-"""Maxwellian closure for the partial temperatures of a driven granular mixture (PHYSICS.md 6).
+"""Maxwellian closure for the partial temperatures of a driven granular mixture (docs/physics.md#closure).
 
 Inserting Maxwellians at temperatures ``T_i`` into the energy balance gives (Garzo & Dufty,
-PRE 60, 5706 (1999); the paper's Eq. (T1T2), corrected as in PHYSICS.md):
+PRE 60, 5706 (1999); the paper's Eq. (T1T2), corrected as in docs/physics.md):
 
     zeta_i T_i = C_d sum_j n_j mu_ji sigma_ij^(d-1) (2T_i/m_i + 2T_j/m_j)^(1/2) (1 + alpha_ij)
                  [ T_i - mu_ji (1 + alpha_ij)/2 (T_i + m_i T_j / m_j) ],
     C_d = 4 pi^((d-1)/2) / (d Gamma(d/2)),   mu_ji = m_j / (m_i + m_j),
 
-and the steady state of every species (PHYSICS.md 5)
+and the steady state of every species (docs/physics.md#observables)
 
     F_i(T) = 2 m_i D_i - 2 beta_i T_i - zeta_i T_i = 0,
 
@@ -225,7 +225,7 @@ def _newton(sys: _System, T0, tol, max_iter):
 def closure_temperatures_batch(masses, diameters, densities, restitution, friction, diffusion,
                                dimension: int = 2, tol: float = 1e-13,
                                max_iter: int = 100) -> BatchClosureResult:
-    """Maxwellian-closure temperatures for P parameter points at once (PHYSICS.md 6).
+    """Maxwellian-closure temperatures for P parameter points at once (docs/physics.md#closure).
 
     Arguments broadcast to (P, S): ``masses`` m_i, ``diameters`` s_i, ``densities`` n_i,
     ``friction`` beta_i (1/time), ``diffusion`` D_i (velocity^2/time; recipe 1/2:
@@ -296,7 +296,7 @@ def _scipy_fallback(sys: _System, T0):
 
 
 def closure_temperatures(scene: Scene, tol: float = 1e-13, max_iter: int = 100) -> ClosureResult:
-    """Solve the Maxwellian closure (PHYSICS.md 6) for every species' temperature of ``scene``.
+    """Solve the Maxwellian closure (docs/physics.md#closure) for every species' temperature of ``scene``.
 
     Temperatures are in the scene's temperature units (``T_b`` = ``scene.bath.temperature``);
     raises :class:`NoSteadyState` (a :class:`SceneError`) for scenes without a steady state.
@@ -333,7 +333,7 @@ def closure_temperatures(scene: Scene, tol: float = 1e-13, max_iter: int = 100) 
 
 def hcs_temperatures(scene: Scene, tol: float = 1e-13) -> ClosureResult:
     """Maxwellian closure of the homogeneous cooling state (``bath.recipe = "none"``,
-    PHYSICS.md 11): equal cooling rates zeta_1 = ... = zeta_S of the formula above, with the
+    docs/physics.md#cooling-state): equal cooling rates zeta_1 = ... = zeta_S of the formula above, with the
     mixture temperature sum_i x_i T_i = T_b fixing the scale (zeta ~ sqrt(T), so the ratios
     do not depend on it). Returns the temperatures at that instant and the common zeta."""
     from scipy.optimize import root
@@ -393,7 +393,7 @@ def closure_dataset(scene: Scene):
               "(the grid solver's variable of this name counts collision-operator evaluations)")
     D.set_var(ds, "wall_time", (), wall)
     D.set_status(ds, D.STATUS_OK if res.converged else D.STATUS_NOT_CONVERGED, res.message)
-    ds.attrs["equation"] = "docs/physics.md, \"closure\" (Garzo & Dufty 1999), Maxwellian closure"
+    ds.attrs["equation"] = "docs/physics.md#closure (Garzo & Dufty 1999), Maxwellian closure"
     return ds
 
 

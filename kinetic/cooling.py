@@ -3,7 +3,7 @@
     solve_hcs(scene, preset="standard") -> xarray.Dataset (method "grid", attribute mode "hcs")
 
 Without a bath the gas cools, f_i(v, t) = lambda(t)^(-d) phi_i(v / lambda(t)), and the HCS is the
-steady state of the scaled equation (PHYSICS.md 11; Garzo & Dufty, PRE 60, 5706 (1999))
+steady state of the scaled equation (docs/physics.md#cooling-state; Garzo & Dufty, PRE 60, 5706 (1999))
 
     sum_j J_ij[phi_i, phi_j] + s div_c(c phi_i) = 0,   s = d ln(lambda)/dt = -zeta/2,
 
@@ -17,7 +17,7 @@ sum_i m_i <v^2>_i n_i = d n T_ref (the scaled equation holds for any energy: the
 up to the rescaling v -> lambda v), so the system is regular. The mixture temperature
 T = sum_i x_i T_i is T_ref = T_b of the scene; zeta at other T follows zeta ~ sqrt(T).
 
-Pipeline as kinetic.solver: Maxwellian HCS closure start (kinetic.closure.hcs_temperatures) with
+Pipeline as the grid solver (kinetic.methods.grid): Maxwellian HCS closure start (kinetic.closure.hcs_temperatures) with
 the exponential tail continued, a sizing pass, two grids of the preset and Richardson
 extrapolation (error = change between the grids). Checks: the exact HCS moment identities
 
@@ -26,7 +26,7 @@ extrapolation (error = change between the grids). Checks: the exact HCS moment i
 (one species: mu_4 = (d+2)(1+a2) mu_2) with the independent weak-form quadrature, and the tail
 f_i ~ exp(-A_i c), A_i = 2 B_1 / zeta*_i, zeta*_i = zeta / (sum_j n_j sigma_ij^(d-1) v_i),
 v_i = sqrt(2 T_i / m_i), c = v / v_i (the large-c balance of the loss sum_j n_j sigma_ij^(d-1)
-B_1 v phi with the scaling term (zeta/2) v phi'; one species: A = 2 B_1 / zeta*, PHYSICS.md 10).
+B_1 v phi with the scaling term (zeta/2) v phi'; one species: A = 2 B_1 / zeta*, docs/physics.md#tails).
 """
 from __future__ import annotations
 
@@ -48,7 +48,7 @@ from .grid.radial import RadialGrid
 from .physics import angular_b
 from .relax_dataset import add_state_vars
 from .relaxation import KineticRate
-from .solver import PRESETS
+from .grid.presets import PRESETS
 
 __all__ = ["hcs_newton", "solve_hcs", "tail_slopes"]
 

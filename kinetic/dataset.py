@@ -1,6 +1,6 @@
 """One output schema for every method (closure, grid, DSMC): xarray Datasets and netCDF I/O.
 
-Conventions (CONTRACT.md): dimension ``species`` with the species names as coordinate;
+Conventions (the dataset schema of kinetic.dataset): dimension ``species`` with the species names as coordinate;
 temperatures in units of the bath temperature ``T_b`` (units "1", attribute
 ``reference = "bath temperature T_b"``); velocities/speeds reduced by each species' thermal speed;
 scalar ``status`` (int8 with CF ``flag_values``/``flag_meanings``) and global attribute
@@ -44,7 +44,7 @@ VARIABLES: dict[str, dict] = {
     "w_bin": {"long_name": "velocity component v_x / sqrt(T_i / m_i) (bin centre)", "units": "1"},
     "c_tail": {"long_name": "reduced speed |v| / sqrt(2 T_i / m_i) for tail diagnostics",
                "units": "1"},
-    "t": {"long_name": "time", "units": "1", "reference": "reduced time unit (PHYSICS.md 7)"},
+    "t": {"long_name": "time", "units": "1", "reference": "reduced time unit (docs/physics.md#units)"},
     "temperature": {"long_name": "partial temperature T_i", "units": "1", "reference": _TB},
     "temperature_t": {"long_name": "partial temperature T_i(t)", "units": "1", "reference": _TB},
     "temperature_ratio": {"long_name": "temperature ratio T_1 / T_2", "units": "1"},
@@ -65,10 +65,10 @@ VARIABLES: dict[str, dict] = {
                          "units": "1"},
     "mass_residual": {"long_name": "relative mass-conservation residual", "units": "1"},
     "energy_residual": {"long_name": "relative steady-state energy-balance residual "
-                                     "(PHYSICS.md 9, v^2 moment; relative to the larger of bath "
+                                     "(docs/physics.md#exact-identities, v^2 moment; relative to the larger of bath "
                                      "injection and collisional turnover)", "units": "1"},
     "fourth_moment_residual": {"long_name": "relative steady-state v^4-moment residual "
-                                            "(PHYSICS.md 9)", "units": "1"},
+                                            "(docs/physics.md#exact-identities)", "units": "1"},
     "status": {"long_name": "solver status", "units": "1"},
     "wall_time": {"long_name": "wall-clock time of the computation", "units": "s"},
     "iterations": {"long_name": "solver iterations", "units": "1"},

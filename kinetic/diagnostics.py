@@ -1,4 +1,4 @@
-"""Observables of an isotropic velocity distribution on a radial grid (PHYSICS.md sections 5, 9).
+"""Observables of an isotropic velocity distribution on a radial grid (docs/physics.md#observables and docs/physics.md#exact-identities).
 
 All integrals use the log-f interpolant of the nodal values (Gauss-Legendre points inside every
 cell), which is exact for Maxwellians; speeds in reduced units, temperatures in units of T_b.
@@ -159,7 +159,7 @@ def collisional_moments(scene, grids, u, res):
 
 
 def balance_residuals(scene, mom_list, coll):
-    """Relative residuals of the exact steady-state identities (PHYSICS.md section 9):
+    """Relative residuals of the exact steady-state identities (docs/physics.md#exact-identities):
 
         sum_j int v^2 J_ij = 2 beta_i n_i <v^2> - 2 d D_i n_i,
         sum_j int v^4 J_ij = 4 beta_i n_i <v^4> - 4 (d+2) D_i n_i <v^2>,

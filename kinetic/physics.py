@@ -19,7 +19,7 @@ RECIPES = ("1", "2", "white_noise", "none")
 def angular_b(k: int | float, d: int) -> float:
     """Angular integral ``B_k = int ds Theta(s.g)(s.g)^k = pi^((d-1)/2) G((k+1)/2) / G((k+d)/2)``.
 
-    B_1 = 2 (2-D), pi (3-D); B_3 = 4/3 (2-D), pi/2 (3-D).  docs/physics.md, "collision integral".
+    B_1 = 2 (2-D), pi (3-D); B_3 = 4/3 (2-D), pi/2 (3-D).  docs/physics.md#collision-integral.
     """
     return math.pi ** ((d - 1) / 2) * math.gamma((k + 1) / 2) / math.gamma((k + d) / 2)
 
@@ -53,7 +53,7 @@ def bath_coefficients(recipe: str, rate: float, temperature: float, masses,
 
     recipe "1": beta_i = gamma/m_i; "2": beta_i = beta; both D_i = beta_i T_b / m_i;
     "white_noise": beta_i = 0, D_i = xi_i^2 / 2 (``noise`` holds xi_i^2); "none": both 0.
-    docs/physics.md, "heat bath".
+    docs/physics.md#heat-bath.
     """
     m = np.asarray(masses, dtype=np.float64)
     if recipe == "1":
@@ -69,6 +69,6 @@ def bath_coefficients(recipe: str, rate: float, temperature: float, masses,
 
 def maxwellian_log(d: int, density, mass, temperature, v):
     """``ln f_M(v) = ln n + (d/2) ln(m / (2 pi T)) - m v^2 / (2 T)`` (velocity units of the
-    scene; f per unit velocity volume).  docs/physics.md, "observables"."""
+    scene; f per unit velocity volume).  docs/physics.md#observables."""
     return (np.log(density) + 0.5 * d * np.log(mass / (2 * np.pi * temperature))
             - mass * v ** 2 / (2.0 * temperature))

@@ -8,7 +8,7 @@ What is drawn depends on the file (``attrs["method"]``):
   method; ``<stem>_speed.png``: the speed pdf rescaled to unit variance,
   ``x = c / sqrt(<c^2>)``, against the Maxwellian speed pdf of the same variance;
   ``<stem>_tail.png``: the local tail exponent ``b(c) = d ln phi / d ln c`` with
-  ``phi = -ln(f(c)/f(0))`` (PHYSICS.md 5): from the grid solver's ``f`` on its nodes (line), its
+  ``phi = -ln(f(c)/f(0))`` (docs/physics.md#observables): from the grid solver's ``f`` on its nodes (line), its
   ``tail_exponent(c_tail)`` diagnostics (markers), and from the DSMC speed histogram where each
   bin has at least 100 counts; reference lines at 2 (Maxwellian) and 3/2.
 * closure -- ``<stem>_temperature.png``: the partial temperatures per species.

@@ -1,7 +1,7 @@
 """Datasets of time-dependent and freely cooling grid results (shared schema, method "grid").
 
 - :func:`add_state_vars`: the variables of one isotropic grid state (the layout of
-  kinetic.solver: f(species, node) on the reduced speeds c, tails, pdfs, moments), so that any
+  the grid solver (kinetic.methods.grid): f(species, node) on the reduced speeds c, tails, pdfs, moments), so that any
   such output can start a later relaxation (``[initial] from = ...``);
 - :func:`build_dataset`: a relaxation, with the ``t`` dimension (T_i(t), T_1/T_2(t), a2(t),
   a3(t), zeta_i(t), H(t), mass residual(t), f(t) on the grid) and the state at the final time.

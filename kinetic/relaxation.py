@@ -1,6 +1,6 @@
 """Relaxation in time of the homogeneous Boltzmann-Fokker-Planck mixture on radial grids.
 
-    d f_i/dt = sum_j J_ij[f_i, f_j] + beta_i div_v(v f_i) + D_i lap_v f_i      (PHYSICS.md 3, 4, 11)
+    d f_i/dt = sum_j J_ij[f_i, f_j] + beta_i div_v(v f_i) + D_i lap_v f_i      (docs/physics.md#collision-integral and docs/physics.md#heat-bath and docs/physics.md#cooling-state)
 
     relax(scene, t_end, output_times=None, preset="standard", progress=None, initial=None)
         -> xarray.Dataset (shared schema, method "grid", attribute mode = "relax")
@@ -17,7 +17,7 @@ operator (kinetic.operators.collision) plus the bath (kinetic.operators.fokker_p
 exact Jacobian follows from theirs (d/dy = d/du' (I - 1 w^T), w = W f / n).
 
 Undriven scenes (``bath.recipe = "none"``) are integrated in the frame that cools with the gas
-(PHYSICS.md 11): f_i(v, t) = lambda(t)^(-d) phi_i(v / lambda), ell = ln lambda one more unknown,
+(docs/physics.md#cooling-state): f_i(v, t) = lambda(t)^(-d) phi_i(v / lambda), ell = ln lambda one more unknown,
 
     d phi_i/dt = lambda J_i[phi] + (d ell/dt) div_c(c phi_i),
     d ell/dt   = -lambda sum_i m_i <c^2, J_i[phi]> / sum_i m_i <c^2, div_c(c phi_i)>,
@@ -52,7 +52,7 @@ from .dataset import (
 from .grid.radial import RadialGrid
 from .operators.collision import CollisionOperator, Resolution
 from .operators.fokker_planck import FokkerPlanck
-from .solver import PRESETS as STEADY_PRESETS
+from .grid.presets import PRESETS as STEADY_PRESETS
 
 __all__ = ["PRESETS", "KineticRate", "RelaxPreset", "ScalingDrift", "progress_printer", "relax"]
 
@@ -75,7 +75,7 @@ PRESETS = {name: RelaxPreset(points=p.points[-1], resolution=p.resolution, atol=
                              tail_depth=p.tail_depth)
            for (name, p), atol in zip(STEADY_PRESETS.items(), (1e-5, 1e-6, 1e-7, 1e-8))}
 """Relaxation presets: the finer grid and the quadrature of the steady solver's preset of the same
-name (kinetic.solver.PRESETS), and the integrator's absolute tolerance on ln f."""
+name (kinetic.grid.presets.PRESETS), and the integrator's absolute tolerance on ln f."""
 
 
 class ScalingDrift(FokkerPlanck):

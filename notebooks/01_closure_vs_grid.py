@@ -18,7 +18,7 @@
 # bath with friction, $T_b = 1$, equal concentrations ($n_1 = n_2 = 0.5$, diameters 1, $m_1 = 0.5$),
 # recipe 1 ($\gamma = 0.1$, friction $\gamma/m_i$) and recipe 2 ($\beta = 0.1$, friction $\beta$
 # for both species), several mass ratios $m_1/m_2$ ($m_1$ fixed). Lines: the Maxwellian closure
-# (PHYSICS.md §6, the paper's Eq. (T1T2)); points: the grid solver of the full Boltzmann equation,
+# (docs/physics.md#closure, the paper's Eq. (T1T2)); points: the grid solver of the full Boltzmann equation,
 # with its own error estimate.
 #
 # **Paper vs us.** The paper solved only the closure here and found that recipe 2 gives a

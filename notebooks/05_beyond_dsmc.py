@@ -21,7 +21,7 @@
 # $\tau_b = 0.3$. Left: $-\ln(f/f_0)$ of both species down to $10^{-20}$ and below. Middle:
 # two local exponents, $b(c) = d\ln\phi/d\ln c$ (the solver's diagnostic) and the
 # offset-free $b'(c) = 1 + d\ln\phi'/d\ln c$, against the large-speed balance of loss and bath
-# (PHYSICS.md §10): $D\,u'^2 + \beta v u' = \nu(v)$, $u = \ln f$, whose $b'$ goes from the
+# (docs/physics.md#tails): $D\,u'^2 + \beta v u' = \nu(v)$, $u = \ln f$, whose $b'$ goes from the
 # white-noise 3/2 (collisions dominate) to 2 (the bath Gaussian, friction dominates) around
 # $v_\times \sim 4 B_1 n\sigma T_b/(\beta m)$. Right: the accuracy-speed front.
 #
@@ -86,7 +86,7 @@ def curves(sc, ds, k):
     b = np.gradient(np.log(phi), np.log(c))
     dphi = np.gradient(phi, c)
     bp = 1 + np.gradient(np.log(dphi), np.log(c))
-    # large-speed balance (PHYSICS.md 10): u' = -(beta v + sqrt(beta^2 v^2 + 4 D nu)) / (2 D)
+    # large-speed balance (docs/physics.md#tails): u' = -(beta v + sqrt(beta^2 v^2 + 4 D nu)) / (2 D)
     T = ds.temperature.values
     s = np.sqrt(2 * T[k] / sc.masses[k])
     v = c * s

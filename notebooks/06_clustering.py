@@ -55,7 +55,7 @@ import numpy as np
 
 from dsmc_check.spatial import run as spatial_run
 from kinetic.scene import Scene
-from kinetic.solver import solve
+from kinetic.methods.grid import solve
 
 HERE = Path.cwd()
 FIG_DIR = Path(os.environ.get("KINETIC_FIGURE_DIR", HERE / "figures"))  # tests redirect it

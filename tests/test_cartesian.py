@@ -3,7 +3,7 @@
 Interpolant exactness, the elastic Maxwellian as an exact discrete fixed point, mass and momentum
 conservation of the collision operator to round-off, the bath operator's fixed point (drifting
 anisotropic Maxwellian), its exact mass and momentum balance, and the scene checks. Physics:
-PHYSICS.md sections 2-4, 9, 12 (docs of kinetic.anisotropic).
+docs/physics.md#collision-rule and docs/physics.md#heat-bath and docs/physics.md#exact-identities and docs/physics.md#anisotropy (docs of kinetic.anisotropic).
 """
 import numpy as np
 import pytest

@@ -1,6 +1,6 @@
 """Physics of the Cartesian (anisotropic, d = 2) steady solver: the front door, forces, the
 anisotropic bath; expensive comparisons (radial solver, DSMC, closure mobility) under ``slow``.
-Physics: PHYSICS.md sections 4, 5, 9, 12 (docs of kinetic.anisotropic)."""
+Physics: docs/physics.md#heat-bath and docs/physics.md#observables and docs/physics.md#exact-identities and docs/physics.md#anisotropy (docs of kinetic.anisotropic)."""
 import numpy as np
 import pytest
 
@@ -90,7 +90,7 @@ def test_closure_mobility_limits():
 def test_isotropic_scene_agrees_with_radial_solver():
     """paper_default on the Cartesian grids (draft) against the radial solver (standard):
     T_i and a2 within the sum of the two error estimates."""
-    from kinetic.solver import solve
+    from kinetic.methods.grid import solve
 
     sc = load_scene("paper_default")
     ds = an.solve(sc, "draft")

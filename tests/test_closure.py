@@ -1,4 +1,4 @@
-"""Maxwellian closure (PHYSICS.md 6): limits, trends, residuals, an independent Monte Carlo
+"""Maxwellian closure (docs/physics.md#closure): limits, trends, residuals, an independent Monte Carlo
 quadrature of the cooling rate, robustness at the extremes and speed of the batch path."""
 import math
 import time
@@ -29,7 +29,7 @@ def mixture(masses=(0.5, 5.0), alpha=0.5, recipe=2, rate=0.1, Tb=1.0, dim=2, den
 
 
 def plain_zeta_T(scene, T):
-    """PHYSICS.md 6 written out term by term with loops (reference for the vectorised code)."""
+    """docs/physics.md#closure written out term by term with loops (reference for the vectorised code)."""
     d, m, n, a, sig = scene.dimension, scene.masses, scene.densities, scene.restitution, scene.sigma
     C = 4 * math.pi ** ((d - 1) / 2) / (d * math.gamma(d / 2))
     out = []
@@ -112,7 +112,7 @@ def test_cooling_terms_match_plain_formula_off_solution():
 
 
 def mc_zeta_T(scene, T, N=400_000, seed=0):
-    """Independent Monte Carlo of the weak-form energy moment (PHYSICS.md 3, 5):
+    """Independent Monte Carlo of the weak-form energy moment (docs/physics.md#collision-integral and docs/physics.md#observables):
     zeta_i T_i = -(1/d) sum_j sigma_ij^(d-1) n_j E_{v1~M_i, v2~M_j}[ int ds Theta(s.g)(s.g) m_i
     (|v1'|^2 - |v1|^2) ], v1' = v1 - (1 + alpha) mu_ji (g.s) s; s uniform on the unit sphere."""
     rng = np.random.default_rng(seed)

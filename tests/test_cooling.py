@@ -1,6 +1,6 @@
 """The homogeneous cooling state on the radial grids (kinetic.cooling) and Haff's law.
 
-PHYSICS.md 10-11: a2 near the first-Sonine value (van Noije & Ernst 1998), the exact HCS moment
+docs/physics.md#tails and docs/physics.md#cooling-state: a2 near the first-Sonine value (van Noije & Ernst 1998), the exact HCS moment
 identities, the exponential tail exp(-A c) with A = 2 B_1 / zeta*, equal cooling rates of a
 mixture (T_1/T_2 against the Maxwellian closure), Haff's law T = T0 / (1 + t/t0)^2.
 """
@@ -23,7 +23,7 @@ def cooling_scene(d=2, alpha=0.8, masses=(1.0,), diameters=None):
 
 
 def sonine_a2(d, a):
-    """First-Sonine a2 of the HCS (PHYSICS.md 10)."""
+    """First-Sonine a2 of the HCS (docs/physics.md#tails)."""
     return 16 * (1 - a) * (1 - 2 * a * a) / (9 + 24 * d + (8 * d - 41) * a + 30 * a * a * (1 - a))
 
 

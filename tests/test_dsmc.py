@@ -1,4 +1,4 @@
-"""Tests of the homogeneous DSMC (dsmc_check).  Physics: shared/PHYSICS.md sections 2, 4, 5, 8.
+"""Tests of the homogeneous DSMC (dsmc_check).  Physics: docs/physics.md#collision-rule and docs/physics.md#heat-bath and docs/physics.md#observables and docs/physics.md#limits.
 
 Fast tests use a few thousand particles and short times; statistical checks compare with the
 run's own standard errors (4 sigma).  Expensive checks are marked ``slow``.
@@ -64,7 +64,7 @@ def test_collision_conserves_momentum_and_loses_the_formula_energy(d):
 
 @pytest.mark.parametrize("d,b3_over_b1", [(2, (4.0 / 3.0) / 2.0), (3, (math.pi / 2) / math.pi)])
 def test_impact_direction_weight(d, b3_over_b1):
-    """s drawn with weight Theta(s.g)(s.g): <(s.g)^2>/|g|^2 = B_3/B_1 (PHYSICS.md 3)."""
+    """s drawn with weight Theta(s.g)(s.g): <(s.g)^2>/|g|^2 = B_3/B_1 (docs/physics.md#collision-integral)."""
     rng = np.random.default_rng(2)
     g = rng.normal(size=d)
     gn = float(np.linalg.norm(g))
@@ -192,7 +192,7 @@ def test_event_loop_conserves_momentum_without_bath():
 @pytest.mark.parametrize("recipe,d", [("none", 2), (2, 2), ("none", 3)])
 def test_collision_frequency_is_the_hard_sphere_rate(recipe, d):
     """Elastic mixture at equilibrium: accepted collisions of pair type p over time t must
-    number ``K_p P_p <|g|> t`` (PHYSICS.md 3), with ``<|g|> = s sqrt(2) G((d+1)/2) / G(d/2)``,
+    number ``K_p P_p <|g|> t`` (docs/physics.md#collision-integral), with ``<|g|> = s sqrt(2) G((d+1)/2) / G(d/2)``,
     ``s^2 = T_i/m_i + T_j/m_j``, T_i the run's time-averaged temperatures.  Checks the
     thinning (majorant, acceptance |g|/g_max), the pair counts and, without a bath, that the
     free-flight path uses the current velocities."""
@@ -256,7 +256,7 @@ def test_elastic_mass_ratio_10_gives_maxwellians_at_bath_temperature():
 
 
 def test_energy_balance_cooling_equals_bath_injection():
-    """Steady state: zeta_i T_i = 2 m_i D_i - 2 beta_i T_i (PHYSICS.md 5), per species, and the
+    """Steady state: zeta_i T_i = 2 m_i D_i - 2 beta_i T_i (docs/physics.md#observables), per species, and the
     energy the bath injects (measured from the OU updates) equals the collisional loss."""
     sc = load_scene("paper_default")
     ds = H.run(sc, particles=4000, time=600 * sc.mean_free_time(), seed=12, progress=False)

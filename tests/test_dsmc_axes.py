@@ -1,4 +1,4 @@
-"""Per-axis bath temperatures and constant forces in the homogeneous DSMC (PHYSICS.md 12).
+"""Per-axis bath temperatures and constant forces in the homogeneous DSMC (docs/physics.md#anisotropy).
 
 Without collisions each component is an exact Ornstein-Uhlenbeck process with drift: mean
 velocity ``F/(m beta)``, variance ``T_k/m`` per axis.  With collisions, momentum is exchanged

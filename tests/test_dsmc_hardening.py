@@ -53,7 +53,7 @@ def test_white_noise_temperature_has_no_run_length_bias():
     Without the centre-of-mass removal T is biased by m 2 D t / N = 0.4 (20 %); now it agrees
     with the grid solver (``quick`` preset) within 4 standard errors and the O(1/N) finite-size
     allowance of 0.5 %."""
-    from kinetic.solver import solve
+    from kinetic.methods.grid import solve
 
     scene = load_scene("one_species_white_noise")
     grid = float(solve(scene, preset="quick")["temperature"][0])
@@ -64,7 +64,7 @@ def test_white_noise_temperature_has_no_run_length_bias():
 
 @pytest.fixture(scope="module")
 def white_noise_mixture_grid():
-    from kinetic.solver import solve
+    from kinetic.methods.grid import solve
     return solve(_white_noise_mixture(), preset="draft")
 
 
@@ -86,7 +86,7 @@ def test_white_noise_mixture_matches_grid(white_noise_mixture_grid, particles, t
 
 # --------------------------------------------------------------------------- free cooling
 def _first_sonine_hcs(d, a):
-    """PHYSICS.md 10 (van Noije & Ernst 1998): freely cooling a2, first Sonine order."""
+    """docs/physics.md#tails (van Noije & Ernst 1998): freely cooling a2, first Sonine order."""
     return 16 * (1 - a) * (1 - 2 * a * a) / (9 + 24 * d + (8 * d - 41) * a + 30 * a * a * (1 - a))
 
 

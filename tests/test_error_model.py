@@ -1,4 +1,4 @@
-"""The grid solver's error bars (kinetic.methods.grid_budget; docs/numerics.md, "error model").
+"""The grid solver's error bars (kinetic.methods.grid_budget; docs/numerics.md#error-model).
 
 Fast: on small scenes the ``quick`` and ``draft`` bars cover the difference to a ``standard``
 solve (whose own error is far below those bars); the ``quick`` preset's error variables say that

@@ -4,7 +4,7 @@ Covers: the log-f interpolant (kernels.collision), the quadrature rules (operato
 the mass weights of RadialGrid, the collision operator (conservation, elastic fixed point,
 Jacobian), the Fokker-Planck operator (fixed point, conservation, M-matrix, analytic action on
 Gaussians, Jacobian) and the steady solver / solve() front door (positivity, mass, status,
-operator-call budget, plan, user errors). Physics: /work/shared/PHYSICS.md.
+operator-call budget, plan, user errors). Physics: docs/physics.md.
 """
 import json
 import math

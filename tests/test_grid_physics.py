@@ -1,4 +1,4 @@
-"""Physics checks of the grid solver (PHYSICS.md sections 6, 8, 9, 10).
+"""Physics checks of the grid solver (docs/physics.md#closure and docs/physics.md#limits and docs/physics.md#exact-identities and docs/physics.md#tails).
 
 Fast (default run): elastic limit (d = 2, 3), closure reproduced by the discrete operator with
 Maxwellians inserted, exact steady-state identities at the standard preset, tails, one species
@@ -29,7 +29,7 @@ COARSE = dict(partner=3, angles=8, impact=3, azimuths=4)
 
 
 def vne_white_noise(alpha, d):
-    """First-Sonine a2 of one species with white noise (PHYSICS.md sections 8 and 10)."""
+    """First-Sonine a2 of one species with white noise (docs/physics.md#limits and docs/physics.md#tails)."""
     return (16 * (1 - alpha) * (1 - 2 * alpha ** 2)
             / (73 + 56 * d - 24 * d * alpha - 105 * alpha + 30 * (1 - alpha) * alpha ** 2))
 
@@ -139,7 +139,7 @@ def test_closure_check_can_fail():
 
 # ------------------------------------------------------------------ exact identities, tails
 def test_steady_identities_standard(standard):
-    """PHYSICS.md section 9: both exact balances hold at the standard preset."""
+    """docs/physics.md#exact-identities: both exact balances hold at the standard preset."""
     assert np.abs(standard.energy_residual.values).max() < 1e-3
     assert np.abs(standard.fourth_moment_residual.values).max() < 1e-3
     # cooling rate is consistent with the energy balance 2 beta (T_b - T_i) = zeta_i T_i
@@ -216,7 +216,7 @@ def test_three_species_converges():
 
 def test_recipe_trends_opposite():
     """T_1/T_2 against m_1/m_2: recipe 1 and recipe 2 have opposite trends, each as the
-    closure's (PHYSICS.md section 6; the paper's Figs. 1-2)."""
+    closure's (docs/physics.md#closure; the paper's Figs. 1-2)."""
     base = load_scene("paper_fig2")
     slope = {}
     for recipe in ("1", "2"):

@@ -1,6 +1,6 @@
 """Relaxation in time on the radial grids (kinetic.relaxation): invariants and limits.
 
-PHYSICS.md 11: mass per species is constant, a steady state stays, elastic mixtures relax to
+docs/physics.md#cooling-state: mass per species is constant, a steady state stays, elastic mixtures relax to
 T_b, the H-function decreases without a bath at alpha = 1, and the relaxation ends at the
 steady solver's state.
 """
@@ -9,7 +9,7 @@ import pytest
 
 from kinetic.relaxation import KineticRate, relax
 from kinetic.scene import Scene, load_scene
-from kinetic.solver import solve
+from kinetic.methods.grid import solve
 
 
 def mixture(alpha=0.5, recipe=2, rate=1.0, masses=(1.0, 2.0), dim=2):

@@ -1,7 +1,7 @@
 """Spatial DSMC (dsmc_check.spatial): kernels' invariants and the driver's contract (fast tests).
 
 Physics checks of the flight (exact Ornstein-Uhlenbeck (x, v) propagator), of the collisions
-(momentum per pair exactly, PHYSICS.md's energy loss per pair, the hard-sphere rate in cells, the
+(momentum per pair exactly, docs/physics.md's energy loss per pair, the hard-sphere rate in cells, the
 fixed-rate rule's 1/tau_c), of the boundaries (never leave the box), of the pair counts against
 brute force and of reproducibility.  Expensive physics: tests/test_spatial_physics.py (slow).
 """

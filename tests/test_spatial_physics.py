@@ -62,7 +62,7 @@ def test_elastic_bath_gives_equilibrium_uniform_density_and_d2_equal_d():
 def test_small_box_strong_bath_matches_homogeneous_dsmc_and_grid():
     from dsmc_check.homogeneous import run as hrun
     from dsmc_check.spatial import run
-    from kinetic.solver import solve
+    from kinetic.methods.grid import solve
 
     sc = _box(0.8, 1.0)
     tau = sc.mean_free_time()

@@ -1,4 +1,4 @@
-"""Wall and gravity kernels of the walled box (dsmc_check.spatial.walls; SPATIAL.md section 2).
+"""Wall and gravity kernels of the walled box (dsmc_check.spatial.walls; docs/spatial.md#vertical-box).
 
 Exact flight and wall-collision times against closed forms and a brute-force dense scan, the wall
 laws' distributions, the energy bookkeeping, and the collisionless equilibria (barometric law with

@@ -1,6 +1,6 @@
 """Walled box under gravity with collisions (the engine's "walls" mode, walled_driver, profiles).
 
-Exact checks of SPATIAL.md section 3: the barometric equilibrium with elastic collisions and the
+Exact checks of docs/spatial.md#exact-checks: the barometric equilibrium with elastic collisions and the
 mass-aware thermal wall; the exact energy bookkeeping (wall input + collisional change = change of
 the mechanical energy, per batch); the steady-state balance wall power = dissipation within the
 errors; particle numbers and confinement; the elastic harmonic wall of tiny amplitude.

@@ -2,7 +2,7 @@
 
 **hard_sphere** (:func:`collide_hard_sphere`): the Kac master equation of the particles of a cell,
 pair (a, b) colliding at rate ``k_ij |g_ab|`` with ``k_ij = sigma_ij^(d-1) B_1 w / V_cell``
-(w the real particles per simulated one, PHYSICS.md 3), solved exactly over dt by uniformisation:
+(w the real particles per simulated one, docs/physics.md#collision-integral), solved exactly over dt by uniformisation:
 candidates arrive at the majorant rate ``n(n-1)/2 k_max G`` (exponential gaps), the pair is drawn
 uniformly and accepted with probability ``k_ij |g| / (k_max G)``.  ``G = r_1 + r_2`` with r_1 >= r_2
 the two largest ``|v_a - u|`` in the cell (u the cell's mean velocity), a strict bound of every
@@ -18,7 +18,7 @@ al.): each particle in turn (cell order) initiates a collision with probability 
 and picks its partner among the other particles within ``r_B`` (minimum image on periodic axes)
 with probability proportional to ``|g|``; serial (partners cross chunk borders).
 
-Both apply the corrected collision rule (PHYSICS.md 2): with ``q = (g.s) s`` (s drawn with weight
+Both apply the corrected collision rule (docs/physics.md#collision-rule): with ``q = (g.s) s`` (s drawn with weight
 ``Theta(s.g)(s.g)``, dsmc_check.kernels.impact_vector),
 ``v_a' = v_a - (1 + alpha) mu_ba q``, ``v_b' = v_b + (1 + alpha) mu_ab q``.
 

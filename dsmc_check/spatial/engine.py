@@ -1,6 +1,6 @@
 """Spatial DSMC engine: particles with positions in a box, cell lists, bath, collisions.
 
-Physics: PHYSICS.md sections 2 (corrected collision rule) and 4 (exact Ornstein-Uhlenbeck bath);
+Physics: docs/physics.md#collision-rule (corrected collision rule) and 4 (exact Ornstein-Uhlenbeck bath);
 the paper's Sec. III B (periodic box) and Sec. IV (gravity, walls; dsmc_check/spatial/walls.py).
 
 Time step (length ``dt``), Strang splitting

@@ -1,7 +1,7 @@
 """Flight of the periodic box: free motion with the exact Ornstein-Uhlenbeck bath, periodic wrap.
 
 Stream function ``stream_periodic`` (interface: dsmc_check/spatial/engine.py).  Over a time ``h``
-each Cartesian component follows the Langevin equation of PHYSICS.md section 4,
+each Cartesian component follows the Langevin equation of docs/physics.md#heat-bath,
 ``dx = v dt``, ``dv = -beta v dt + sqrt(2 D) dW``, whose exact propagator is Gaussian
 (Chandrasekhar, Rev. Mod. Phys. 15, 1 (1943), eqs. 171-176; Gillespie, Am. J. Phys. 64, 225 (1996)):
 

@@ -2,7 +2,7 @@
 
 * :func:`sample_velocities`: per species ``<|v|^2>, <|v|^4>, <|v|^6>`` (bath frame) and the
   histograms of the reduced speed and of every component scaled by the snapshot's own T_i (the
-  same bins and definitions as dsmc_check.kernels.sample_moments; PHYSICS.md 5).
+  same bins and definitions as dsmc_check.kernels.sample_moments; docs/physics.md#observables).
 * :func:`density_counts`: particles per species in the bins of a uniform grid.
 * :func:`pair_counts`: for the given centre particles, the number of particles of each species
   within each radius ``r_edges[k]`` (minimum image on periodic axes), by the cell lists of the

@@ -1,4 +1,4 @@
-"""Height profiles of the walled box (the paper's Sec. IV, Figs. 10-12; docs: SPATIAL.md section 2).
+"""Height profiles of the walled box (the paper's Sec. IV, Figs. 10-12; docs: docs/spatial.md#vertical-box).
 
 Sampling (numba, :func:`accumulate`): every snapshot adds, per height bin ``b`` (edges ``y_b``,
 heights measured from ``y_ref``, the floor or the harmonic wall's mean position) and species
@@ -13,7 +13,7 @@ particles and snapshots, ``u = <v>``,
     n_i(y)    = (count / n_snapshots) * weight / (bin area)           (real particles / area)
     T_i,c(y)  = m_i (<v_c^2> - u_c^2)                                 (per axis)
     T_i(y)    = (1/d) sum_c T_i,c
-    a2_i(y)   = <|v - u|^4> / ((d (d + 2) / 4) (2 T_i / m_i)^2) - 1   (PHYSICS.md 5)
+    a2_i(y)   = <|v - u|^4> / ((d (d + 2) / 4) (2 T_i / m_i)^2) - 1   (docs/physics.md#observables)
 
 and ``T_1(y)/T_2(y)``; errors by batch means (the estimate from each batch's sums, standard
 deviation over batches / sqrt(n_batches); batches long against the correlation time are the

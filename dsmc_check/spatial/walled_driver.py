@@ -4,7 +4,7 @@
 ``run_walled(scene, **settings)`` -> dict of raw and reduced results; :func:`walled_dataset`
 turns it into the shared dataset schema with a ``height`` coordinate.
 
-Model (docs: SPATIAL.md section 2): the scene's real particles ``N_i`` (``[[species]] number``)
+Model (docs: docs/spatial.md#vertical-box): the scene's real particles ``N_i`` (``[[species]] number``)
 are represented by ``particles`` simulated ones (split in the same proportions), each standing
 for ``weight = N_real / N_sim`` real particles, so collision rates per simulated pair carry the
 factor ``weight`` (engine.py) and the paper's N only sets the physical density.  Time step

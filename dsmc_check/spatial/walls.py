@@ -1,4 +1,4 @@
-"""Numba kernels of the walled box under gravity (the paper's Sec. IV; docs: SPATIAL.md section 2).
+"""Numba kernels of the walled box under gravity (the paper's Sec. IV; docs: docs/spatial.md#vertical-box).
 
 Geometry: the vertical axis is the LAST coordinate (``y`` in 2-D, index ``d - 1``); the other axes
 are periodic with lengths ``box[k]``.  Gravity ``g >= 0`` acts along ``-y``.  The bottom wall is

@@ -91,7 +91,7 @@ class CartesianGrid:
 
     def moments(self, u: np.ndarray, mass: float) -> dict:
         """Density, drift u_k, temperatures T_k = m <(v_k - u_k)^2>, T = mean over axes,
-        a2 = <c^4>/<c^4>_M - 1 and a3 with c = |v - u| / sqrt(2 T / m) (PHYSICS.md 5)."""
+        a2 = <c^4>/<c^4>_M - 1 and a3 with c = |v - u| / sqrt(2 T / m) (docs/physics.md#observables)."""
         f = np.exp(u)
         W = self.weight
         X, Y = self.mesh

@@ -49,7 +49,7 @@ class Preset:
 
 #: Error-model factors (kinetic.methods.grid_budget.combine) and residual limits per preset,
 #: calibrated by tests/benchmarks/error_calibration.py (coverage >= 95 % against a refined
-#: reference on a suite of scenes; docs/numerics.md, "error model"): grid_safety 3 is Roache's
+#: reference on a suite of scenes; docs/numerics.md#error-model): grid_safety 3 is Roache's
 #: two-grid factor, except draft, whose grids 16 and 24 are too close for the asymptotic range
 #: (one scene's error 1.3x the grid change: 6); quadrature_safety 2 holds when refining at least
 #: halves the quadrature error; the identity residual enters at face value (weight 1); quick's

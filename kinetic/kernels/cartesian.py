@@ -1,6 +1,6 @@
 """Collision kernels on two-dimensional Cartesian velocity grids (numba, pure functions).
 
-Notation (PHYSICS.md sections 2-3, docs of the radial kernels in ``kernels.collision``): species
+Notation (docs/physics.md#collision-rule and docs/physics.md#collision-integral, docs of the radial kernels in ``kernels.collision``): species
 i at post-collision velocity v, partner j at w, g = v - w, impact vector s with s.g > 0,
 restituting velocities
 
@@ -184,7 +184,7 @@ def gain_loss_pair(ui, gi, capi, uj, gj, capj, cj, rmax, width, xg, wg, th_c, th
 
 @njit(**PARALLEL_OPTIONS)
 def weak_moments_pair(xi, yi, Wfi, xj, yj, Wfj, kf, b3, a4, c4, out):
-    """Collisional moments of psi = v_x, v_y, v_x^2, v_y^2 from the weak form (PHYSICS.md 3):
+    """Collisional moments of psi = v_x, v_y, v_x^2, v_y^2 from the weak form (docs/physics.md#collision-integral):
 
         int psi J_ij dv1 = sigma^(d-1) int int f_i(v) f_j(w) int ds Theta(s.g)(s.g) [psi(v') - psi(v)],
         v' = v - K (g.s) s,  K = (1+alpha) mu_ji,

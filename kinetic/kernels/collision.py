@@ -1,6 +1,6 @@
 """Collision-integral kernels on radial grids (numba).
 
-Notation (PHYSICS.md sections 2-3): species i at post-collision velocity v, partner j at w,
+Notation (docs/physics.md#collision-rule and docs/physics.md#collision-integral): species i at post-collision velocity v, partner j at w,
 relative velocity g = v - w, unit impact vector s with s.g > 0. The restituting (pre-collision)
 velocities are
 
@@ -265,7 +265,7 @@ def gain_pair(ui, hi, uj, hj, va, wq, Wq, cth, sth, Wth, sx, sy, sz, Ws,
 
 @njit(**JIT_OPTIONS)
 def weak_moments_pair(vp, Wv, Fi, wq, Wq, Fj, cth, sth, Wth, sx, sy, sz, Ws, kf, coef, out):
-    """Collisional moments of psi = |v|^2 and |v|^4 from the weak form (PHYSICS.md section 3).
+    """Collisional moments of psi = |v|^2 and |v|^4 from the weak form (docs/physics.md#collision-integral).
 
         int psi(v1) J_ij dv1 = sigma^(d-1) int int f_i(v1) f_j(v2) int ds Theta(s.g)(s.g)
                                [psi(v1') - psi(v1)],   v1' = v1 - (1+alpha) mu_ji (g.s) s.

@@ -9,7 +9,7 @@ Options: ``points`` (int or tuple), ``tol``, ``tail_depth``, ``randomisations``,
 (reduced speed of every grid's end; default sized from the solution), ``max_iterations``,
 ``lattice_seed`` (of the lattice randomisation), ``start`` (grids, u) in place of the sizing
 pass (continuation, e.g. a sweep neighbour's solution rescaled), or any field of
-:class:`kinetic.operators.collision.Resolution`.  docs/numerics.md, "grid solver".
+:class:`kinetic.operators.collision.Resolution`.  docs/numerics.md#grid-solver.
 """
 from __future__ import annotations
 

@@ -15,8 +15,7 @@ Every scalar X (T_i, a2, a3, T_1/T_2) gets (:func:`combine`)
   F_q = 2 holds if refining at least halves the quadrature error (err(res) <= quadrature +
   err(res)/2).  Presets without a quadrature check (``quick``) do not estimate it: it is replaced
   by ``unchecked_quadrature * grid``, and the variable's attributes say so;
-- residual: the residuals of the exact steady-state identities (docs/physics.md, "exact
-  identities"), evaluated with rules independent of the gain quadrature, so they see both the
+- residual: the residuals of the exact steady-state identities (docs/physics.md#exact-identities), evaluated with rules independent of the gain quadrature, so they see both the
   grid and the quadrature error, translated into the quantity: T_i |r_E,i| for T_i,
   (T_1/T_2) sqrt(r_E,1^2 + r_E,2^2) for the ratio, (1 + |a2_i|) |r_4,i| for a2 and
   (1 + |a3_i|) |r_4,i| for a3 (the v^4 identity is the nearest one to a2 and a3);
@@ -26,7 +25,7 @@ Every scalar X (T_i, a2, a3, T_1/T_2) gets (:func:`combine`)
 The factors F_g (``grid_safety``), F_q (``quadrature_safety``), w (``residual_weight``) and
 ``unchecked_quadrature`` are fields of the preset (:mod:`kinetic.grid.presets`), calibrated for at
 least 95 % coverage against a refined reference on a suite of scenes
-(``tests/benchmarks/error_calibration.py``; docs/numerics.md, "error model").
+(``tests/benchmarks/error_calibration.py``; docs/numerics.md#error-model).
 """
 from __future__ import annotations
 

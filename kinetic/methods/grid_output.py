@@ -2,7 +2,7 @@
 distribution on the grid, tails, pdfs and the self-checks of the finest grid.
 
 Status: 0 when every solve converged, the grids reach the tail depth and the exact moment
-identities of a steady state (docs/physics.md, "exact identities") hold to the preset's
+identities of a steady state (docs/physics.md#exact-identities) hold to the preset's
 ``residual_limit`` (the residual its accuracy allows: 1e-2 for quick and draft, 1e-3 for
 standard, 1e-4 for fine); 1 otherwise (the message says why and what to do); 2 when a
 temperature is not finite.  The residuals also set a floor under the a2, a3 and temperature

@@ -6,7 +6,7 @@
 3. Final solves on the preset's grid family, each started from the previous solution; grids
    that do not reach the tail depth are widened and solved again.
 Each solve is Newton from the start, then pseudo-transient continuation if Newton stalls
-(:class:`kinetic.solvers.steady.SteadySolver`).  docs/numerics.md, "grid solver".
+(:class:`kinetic.solvers.steady.SteadySolver`).  docs/numerics.md#grid-solver.
 """
 from __future__ import annotations
 
@@ -48,7 +48,7 @@ def build(scene, theta, c_max, points, res, shift=0.5):
 def initial_guess(scene, grids, theta):
     """Start of the sizing pass: Maxwellians at the closure temperatures ``theta`` in the bulk,
     continued beyond the speed where the slopes match by the large-speed balance of loss and
-    bath (docs/physics.md, "tails"),
+    bath (docs/physics.md#tails),
 
         D u'^2 + beta v u' = nu(v),   u = ln f,   nu(v) ~ sum_j n_j sigma_ij^(d-1) B_1 sqrt(v^2 + <w^2>_j),
 

@@ -1,5 +1,5 @@
 """Fokker-Planck operator of the heat bath on a Cartesian grid (d = 2), per-axis diffusion and a
-constant force as a drift (PHYSICS.md sections 4 and 12):
+constant force as a drift (docs/physics.md#heat-bath and docs/physics.md#anisotropy):
 
     (FP f)(v) = beta div_v(v f) + sum_k D_k d^2 f / dv_k^2 - (F / m) . grad_v f,
 

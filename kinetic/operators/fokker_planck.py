@@ -4,7 +4,7 @@ finite-volume matrix (positivity-preserving Picard steps).
     (FP f)(v) = beta div_v(v f) + D lap_v f = v^(1-d) d/dv [ v^(d-1) D M d/dv (f / M) ],
     M(v) = exp(-kappa v^2),  kappa = beta / (2 D)  (= m / 2 T_b for recipes 1 and 2),
 
-docs/physics.md, "heat bath".  The residual and the Newton steps use the point values of
+docs/physics.md#heat-bath.  The residual and the Newton steps use the point values of
 :meth:`FokkerPlanck.evaluate` (fourth-order differences of u = ln f, below).  The matrix is finite
 volumes on the cells of ``RadialGrid`` with the exponentially
 fitted (Scharfetter-Gummel) face flux between nodes a and a+1,

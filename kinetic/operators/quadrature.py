@@ -8,7 +8,7 @@ shifts give independent, unbiased realisations of the quadrature (a randomly shi
 rule); the spread over shifts is the quadrature's error estimate.
 
 Sources: Gauss-Legendre rules (numpy); angular integrals
-B_k from PHYSICS.md section 3.
+B_k from docs/physics.md#collision-integral.
 """
 from dataclasses import dataclass
 

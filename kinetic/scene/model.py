@@ -111,7 +111,7 @@ class Scene:
                                  self.masses, self.bath.noise)[1]
 
     def mean_free_time(self) -> float:
-        """Mean free time ``tau_c`` at ``T_b`` (docs/physics.md, "units"), reduced time units."""
+        """Mean free time ``tau_c`` at ``T_b`` (docs/physics.md#units), reduced time units."""
         return mean_free_time(self.dimension, self.masses, self.diameters, self.densities,
                               self.bath_temperature)
 

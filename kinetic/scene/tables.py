@@ -20,7 +20,7 @@ class Species:
 
 @dataclass(frozen=True)
 class Bath:
-    """Heat bath (docs/physics.md, "heat bath").
+    """Heat bath (docs/physics.md#heat-bath).
 
     recipe: "1" (friction gamma/m_i), "2" (friction beta), "white_noise" or "none".
     rate: gamma (recipe 1) or beta (recipe 2), 1/time; 0.0 otherwise.

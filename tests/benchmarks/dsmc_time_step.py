@@ -15,7 +15,7 @@ pays a sweep over all N particles per step and a splitting bias.  This script me
 ingredients on the same scene:
 
 1. the Strang and Lie splitting bias of ``T_1/T_2`` as a function of h, in the Maxwellian
-   closure's temperature equations (PHYSICS.md 6: ``dT_i/dt = 2 beta_i (T_b - T_i) - zeta_i T_i``;
+   closure's temperature equations (docs/physics.md#closure: ``dT_i/dt = 2 beta_i (T_b - T_i) - zeta_i T_i``;
    bath flow exact, collision flow integrated to 1e-12): a mean-field estimate of the leading
    splitting error of the particle scheme;
 2. the measured cost of one bath sweep per particle (``kernels.synchronize``) and the measured

@@ -3,7 +3,7 @@
     NUMBA_CACHE_DIR=/tmp/numba_cache python tests/benchmarks/extremes.py [--preset draft]
         [--out DIR] [--seed 6] [--limit K] [--tiny]
 
-Factors and levels (PHYSICS.md; two species, m_1 = 1, s_1 = 1, T_b = 1, collision_time
+Factors and levels (docs/physics.md; two species, m_1 = 1, s_1 = 1, T_b = 1, collision_time
 tau_c = 1 fixed, so the densities follow from the concentrations):
 
     restitution alpha         0.05, 0.2, 0.5, 0.9, 0.99, 1
@@ -51,7 +51,7 @@ FACTORS = {
     "dimension": (2, 3),
     "recipe": ("1", "2", "white_noise"),
 }
-#: bound on |energy residual| (relative to the bath injection, PHYSICS.md 9) per preset
+#: bound on |energy residual| (relative to the bath injection, docs/physics.md#exact-identities) per preset
 ENERGY_BOUND = {"tiny": 5e-2, "draft": 1e-2, "standard": 1e-3, "fine": 1e-4}
 MASS_BOUND = 1e-12
 #: solver options of the CI ("tiny") runs: one small grid, draft quadrature
@@ -176,7 +176,7 @@ def check_point(p: dict, preset: str = "draft", **overrides) -> dict:
     eres = np.abs(ds["energy_residual"].values)
     # the solver's residual is relative to the bath injection 2 d D_i n_i; with a weak bath the
     # same absolute error relative to the gross collisional exchange 2 d n_i (T_i/m_i) nu_i,
-    # nu_i = sum_j n_j sigma_ij^(d-1) B_1 <|g_ij|> (PHYSICS.md 7), is the meaningful scale
+    # nu_i = sum_j n_j sigma_ij^(d-1) B_1 <|g_ij|> (docs/physics.md#units), is the meaningful scale
     from kinetic.scene import angular_b
     dim = scene.dimension
     nu = np.array([sum(scene.densities[j] * scene.sigma[i, j] ** (dim - 1) * angular_b(1, dim)

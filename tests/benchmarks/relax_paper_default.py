@@ -2,7 +2,7 @@
 
     python tests/benchmarks/relax_paper_default.py [preset] [t_end]
 
-Prints the steady solve's wall time and operator evaluations (kinetic.solver.solve), the
+Prints the steady solve's wall time and operator evaluations (kinetic.methods.grid.solve), the
 relaxation's (kinetic.relaxation.relax, scipy BDF with the exact Jacobian), the time t* after
 which max_i |T_i(t)/T_i^ss - 1| < 1e-6, where T^ss is the steady state of the *same* discrete
 system (SteadySolver from the relaxation's final state on its final grid), the wall time
@@ -21,8 +21,8 @@ from kinetic.operators.collision import CollisionOperator
 from kinetic.operators.fokker_planck import FokkerPlanck
 from kinetic.relaxation import PRESETS, relax
 from kinetic.scene import load_scene
-from kinetic.solver import solve
-from kinetic.steady import SteadySolver
+from kinetic.methods.grid import solve
+from kinetic.solvers.steady import SteadySolver
 
 
 def main(preset="standard", t_end=120.0):
