@@ -28,21 +28,17 @@ weak-form quadrature) -> dataset.
 """
 from __future__ import annotations
 
-import json
 import time
-from dataclasses import asdict, dataclass, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
-import scipy.sparse as sp
-from scipy.sparse.linalg import LinearOperator, gmres, splu
 
 from .closure import closure_temperatures
-from .dataset import (STATUS_FAILED, STATUS_NOT_CONVERGED, STATUS_OK, add_reduced_speed_coords,
-                      new_dataset, set_status, set_var)
 from .grid.cartesian import CartesianGrid
 from .operators.cartesian_collision import CartesianCollisionOperator, CartesianResolution
 from .operators.cartesian_fp import CartesianFokkerPlanck
 from .scene import SceneError
+from .solvers.newton_krylov import NKResult, Problem, newton_krylov  # noqa: F401
 
 
 # ---------------------------------------------------------------- scene fields
@@ -175,142 +171,6 @@ def build(scene, drv: Driving, theta, drift, points, c_max, res, shift=0.5):
 
 
 # ---------------------------------------------------------------- steady solver
-@dataclass
-class NKResult:
-    u: list
-    converged: bool
-    residual: float
-    newton_steps: int
-    operator_calls: int
-    linear_iterations: int
-    message: str
-
-
-class Problem:
-    """Residual of the discrete steady equations on given grids and operators."""
-
-    def __init__(self, scene, grids, op, fps):
-        self.grids, self.op, self.fps = grids, op, fps
-        self.n = scene.densities
-        self.sizes = [g.points ** 2 for g in grids]
-        self.off = np.concatenate([[0], np.cumsum(self.sizes)])
-
-    def split(self, x):
-        return [x[self.off[i]:self.off[i + 1]].reshape(g.points, g.points)
-                for i, g in enumerate(self.grids)]
-
-    def residual(self, x):
-        u = self.split(x)
-        Q, nu, gain = self.op.evaluate(u)
-        R = []
-        for i, ui in enumerate(u):
-            f = np.exp(ui)
-            mass = (self.grids[i].weight * f.sum() - self.n[i]) / self.n[i]
-            R.append(((Q[i] + self.fps[i].evaluate(ui)) / (nu[i] * f) + mass).ravel())
-        return np.concatenate(R), (nu, gain)
-
-    def preconditioner(self, x, aux, shift=0.0):
-        nu, gain = aux
-        lus = []
-        for i, ui in enumerate(self.split(x)):
-            f = np.exp(ui)
-            d = -(gain[i] / (nu[i] * f)).ravel() - shift
-            A = sp.diags(1.0 / nu[i].ravel()) @ self.fps[i].rate_jacobian(ui) + sp.diags(d)
-            lus.append(splu(A.tocsc()))
-
-        def apply(r):
-            return np.concatenate([lu.solve(r[self.off[i]:self.off[i + 1]])
-                                   for i, lu in enumerate(lus)])
-        N = self.off[-1]
-        return LinearOperator((N, N), matvec=apply)
-
-
-def _log_step(d):
-    """Newton step applied in ln f where f grows and in f where it shrinks (steady.py)."""
-    return np.where(d >= 0.0, d, np.log(np.maximum(1.0 + d, 1e-6)))
-
-
-def newton_krylov(problem, u0, tol=1e-9, max_newton=30, progress=None, eta_max=0.1,
-                  eta_fixed=None, max_step=5.0, max_ptc=60):
-    """Inexact Newton-Krylov for ``problem.residual`` = 0 from ``u0`` (list of arrays).
-
-    Steps are applied by ``_log_step`` with the growth limited to ``max_step`` e-folds per node
-    (a tail node that must rise by many e-folds takes several steps; the bulk keeps its Newton
-    step). ``eta_fixed``: a constant GMRES tolerance instead of the Eisenstat-Walker choice.
-    When no backtracking step lowers the RMS residual, pseudo-transient continuation takes over
-    (as in ``steady``): steps of (J - I/dt) delta = -R with a pseudo time step dt in units of
-    each node's collision time, accepted while the RMS residual stays below 10x its value,
-    dt grown by switched evolution relaxation (at least 1.25x while the merit falls), back to
-    plain Newton once dt exceeds 1e6; at most ``max_ptc`` such steps."""
-    calls0 = problem.op.calls
-    x = np.concatenate([np.asarray(u, float).ravel() for u in u0])
-    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        R, aux = problem.residual(x)
-        r, rms = float(np.abs(R).max()), float(np.sqrt(np.mean(R * R)))
-        k, lin, eta, rms_old = 0, 0, eta_max, None
-        dt, nptc = None, 0
-        while r >= tol and k < max_newton + nptc and np.isfinite(r) and nptc <= max_ptc:
-            k += 1
-            shift = 0.0 if dt is None else 1.0 / dt
-            M = problem.preconditioner(x, aux, shift)
-            scale = 1e-7 * (1.0 + np.sqrt(np.mean(x * x)))
-
-            def jv(v, x=x, R=R, shift=shift):
-                nv = np.sqrt(np.mean(v * v))
-                if nv == 0:
-                    return np.zeros_like(v)
-                e = scale / nv
-                return (problem.residual(x + e * v)[0] - R) / e - shift * v
-            if eta_fixed is not None:
-                eta = eta_fixed
-            elif rms_old is not None and dt is None:
-                eta = min(eta_max, max(0.9 * (rms / rms_old) ** 2, 1e-4, 0.5 * tol / rms))
-            count = [0]
-            A = LinearOperator((x.size, x.size), matvec=jv)
-            delta, info = gmres(A, -R, rtol=eta if dt is None else 0.1, restart=40, maxiter=3,
-                                M=M, callback=lambda _: count.__setitem__(0, count[0] + 1),
-                                callback_type="pr_norm")
-            lin += count[0]
-            delta = np.minimum(np.nan_to_num(delta, nan=0.0), max_step)
-            lam, accepted = 1.0, False
-            for _ in range(8 if dt is None else 1):
-                trial = x + _log_step(lam * delta)
-                try:
-                    Rt, auxt = problem.residual(trial)
-                    rmst = float(np.sqrt(np.mean(Rt * Rt)))
-                except np.linalg.LinAlgError:       # overflow in a trial state
-                    rmst = np.inf
-                ok = rmst < (1.0 - 1e-4 * lam) * rms if dt is None else rmst < 10.0 * rms
-                if np.isfinite(rmst) and ok:
-                    accepted = True
-                    break
-                lam *= 0.5
-            if dt is not None:
-                nptc += 1
-                if not accepted:
-                    dt *= 0.25
-                    if dt < 1e-6:
-                        break
-                    continue
-                dt *= min(10.0, max(1.25, rms / rmst)) if rmst < rms else 0.5
-                if dt > 1e6:
-                    dt = None
-            elif not accepted:
-                dt = 1.0            # switch to pseudo-transient continuation
-                continue
-            rms_old = rms
-            x, R, aux, rms = trial, Rt, auxt, rmst
-            r = float(np.abs(R).max())
-            if progress is not None:
-                progress(k, r)
-    conv = bool(r < tol)
-    msg = (f"converged: max relative residual {r:.2e} < {tol:.1e}" if conv else
-           f"not converged after {k} steps ({nptc} pseudo-transient): max relative residual "
-           f"{r:.2e}")
-    return NKResult(problem.split(x), conv, r, k, problem.op.calls - calls0, lin, msg)
-
-
-# ---------------------------------------------------------------- diagnostics
 def balance_residuals(scene, drv: Driving, grids, u):
     """Exact per-axis moment identities of a steady state (docs/physics.md#exact-identities and docs/physics.md#anisotropy analogues):
 
@@ -532,98 +392,7 @@ def _solve(scene, preset, progress, axis_temperatures, forces, overrides):
     err = {k: np.sqrt(grid_err[k] ** 2 + quad_err[k] ** 2) for k in best}
     fine = sols[-1]
     mres, eres = balance_residuals(scene, drv, fine.grids, fine.u)
-    return _dataset(scene, drv, p, preset, sols, best, err, grid_err, quad_err, mres, eres, calls,
+    from .anisotropic_dataset import cartesian_dataset
+    return cartesian_dataset(scene, drv, p, preset, sols, best, err, grid_err, quad_err, mres, eres,
+                             calls,
                     time.perf_counter() - t0)
-
-
-def _dataset(scene, drv, p, preset, sols, best, err, grid_err, quad_err, mres, eres, calls, wall):
-    from .dataset import COMPONENT_EDGES, SPEED_EDGES
-
-    fine = sols[-1]
-    converged = all(s.result.converged for s in sols)
-    msgs = [s.result.message for s in sols if not s.result.converged]
-    status = STATUS_OK if converged else STATUS_NOT_CONVERGED
-    depth = max(CartesianGrid.cap(ui) - 1.0 - ui.max() for ui in fine.u)
-    if depth > np.log(1e-12):
-        status = STATUS_NOT_CONVERGED
-        msgs.append(f"the grid edge holds f/f_max = {np.exp(depth):.1e} > 1e-12: increase c_max")
-    worst = float(np.max(np.abs(eres)))
-    if not np.isfinite(worst) or worst > 1e-2:
-        status = STATUS_NOT_CONVERGED
-        msgs.append(f"residual of the exact moment identities {worst:.1e} exceeds 1e-2")
-    if not np.all(np.isfinite(best["temperature"])):
-        status = STATUS_FAILED
-        msgs.append("non-finite temperature")
-    ds = new_dataset(scene, "grid")
-    add_reduced_speed_coords(ds)
-    ds.coords["axis"] = ("axis", ["x", "y"])
-    ds["axis"].attrs = {"long_name": "velocity axis", "units": "1"}
-    ax_attrs = {"temperature_axis": dict(long_name="partial temperature per axis "
-                                                   "T_i,k = m_i <(v_k - u_i,k)^2>",
-                                         units="1", reference="bath temperature T_b"),
-                "drift_velocity": dict(long_name="drift velocity u_i,k = <v_k>", units="1",
-                                       reference="sqrt(T_b / reference mass)")}
-    for k, v in best.items():
-        dims = {0: (), 1: ("species",), 2: ("species", "axis")}[np.ndim(v)]
-        set_var(ds, k, dims, v, **ax_attrs.get(k, {}))
-        set_var(ds, k + "_error", dims, err[k], comment="sqrt(grid^2 + quadrature^2): grid = "
-                "change between the two grids, quadrature = change under refined quadrature",
-                **{a: b for a, b in ax_attrs.get(k, {}).items() if a != "long_name"})
-    F = drv.force
-    with np.errstate(invalid="ignore", divide="ignore"):
-        mob = np.where(F != 0, best["drift_velocity"] / np.where(F != 0, F, 1.0), np.nan)
-        mob_err = np.where(F != 0, err["drift_velocity"] / np.abs(np.where(F != 0, F, 1.0)),
-                           np.nan)
-    set_var(ds, "force", ("species", "axis"), F, long_name="constant force F_i,k", units="1")
-    set_var(ds, "mobility", ("species", "axis"), mob,
-            long_name="mobility u_i,k / F_i,k (NaN without force on that axis)", units="1")
-    set_var(ds, "mobility_error", ("species", "axis"), mob_err)
-    set_var(ds, "bath_axis_temperature", ("axis",), drv.axis_temperatures,
-            long_name="bath temperature per axis T_k", units="1",
-            reference="bath temperature T_b")
-    set_var(ds, "momentum_residual", ("species", "axis"), mres,
-            long_name="relative residual of the exact momentum balance (weak form)")
-    set_var(ds, "energy_residual_axis", ("species", "axis"), eres,
-            long_name="relative residual of the exact per-axis energy balance (weak form)")
-    set_var(ds, "energy_residual", ("species",), np.abs(eres).max(1))
-    mass_res = [(g.weight * np.exp(ui).sum() - n) / n
-                for g, ui, n in zip(fine.grids, fine.u, scene.densities)]
-    set_var(ds, "mass_residual", "species", mass_res)
-    pdfs = [g.component_pdfs(ui, m, mo, COMPONENT_EDGES)
-            for g, ui, m, mo in zip(fine.grids, fine.u, scene.masses, fine.moments)]
-    set_var(ds, "marginal_pdf", ("species", "axis", "w_bin"),
-            [[px, py] for px, py in pdfs],
-            long_name="pdf of one velocity component (v_k - u_k) / sqrt(T_i,k / m_i)")
-    set_var(ds, "component_pdf", ("species", "w_bin"), [0.5 * (px + py) for px, py in pdfs],
-            comment="mean of the two axis marginals, each scaled by its own axis temperature")
-    set_var(ds, "speed_pdf", ("species", "c_bin"),
-            [g.speed_pdf(ui, m, mo, SPEED_EDGES)
-             for g, ui, m, mo in zip(fine.grids, fine.u, scene.masses, fine.moments)])
-    N = fine.grids[0].points
-    ds.coords["node_x"] = ("node_x", np.arange(N))
-    ds.coords["node_y"] = ("node_y", np.arange(N))
-    ds.coords["v_x"] = (("species", "node_x"), np.array([g.axes[0] for g in fine.grids]))
-    ds.coords["v_y"] = (("species", "node_y"), np.array([g.axes[1] for g in fine.grids]))
-    for c in ("v_x", "v_y"):
-        ds[c].attrs = {"long_name": f"velocity {c} of the grid node", "units": "1",
-                       "reference": "sqrt(T_b / reference mass)"}
-    set_var(ds, "f2d", ("species", "node_x", "node_y"),
-            [np.exp(ui) / n for ui, n in zip(fine.u, scene.densities)],
-            long_name="velocity distribution f_i(v_x, v_y) / n_i at the grid nodes", units="1")
-    set_var(ds, "iterations", (), calls, long_name="collision-operator evaluations", units="1")
-    set_var(ds, "wall_time", (), wall)
-    set_status(ds, status, "; ".join(msgs) if msgs else fine.result.message)
-    ds.attrs.update({
-        "representation": "cartesian",
-        "preset": preset if isinstance(preset, str) else "custom",
-        "solver_settings": json.dumps({"points": list(p.points), "sizing_points": p.sizing_points,
-                                       "tol": p.tol, "c_max": p.c_max,
-                                       "resolution": asdict(p.resolution)}),
-        "newton_steps": json.dumps([s.result.newton_steps for s in sols]),
-        "linear_iterations": json.dumps([s.result.linear_iterations for s in sols]),
-        "error_budget": json.dumps({k: {"grid": np.asarray(grid_err[k]).tolist(),
-                                        "quadrature": np.asarray(quad_err[k]).tolist()}
-                                    for k in best}),
-        "tail_depth": float(np.exp(depth)),
-    })
-    return ds

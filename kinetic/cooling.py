@@ -47,7 +47,7 @@ from .dataset import (
 from .grid.radial import RadialGrid
 from .physics import angular_b
 from .relax_dataset import add_state_vars
-from .relaxation import KineticRate
+from .relax_rate import KineticRate
 from .grid.presets import PRESETS
 
 __all__ = ["hcs_newton", "solve_hcs", "tail_slopes"]
@@ -226,11 +226,11 @@ def solve_hcs(scene, preset="standard", progress=None):
         return _solve_hcs(scene, preset, progress)
 
 
-def _solve_hcs(scene, preset, progress):
+def _grid_solves(scene, p, progress):
+    """The sizing solve and the preset's two grids, each from the previous solution; returns
+    the solutions, the grid ends, the operator evaluations, the Newton steps and the closure."""
     from .closure import hcs_temperatures
 
-    t0 = time.perf_counter()
-    p = PRESETS[preset]
     cl = hcs_temperatures(scene)
     T, zeta = np.asarray(cl.temperature, float), float(cl.cooling_rate[0])
     c_max = np.full(scene.n_species, 12.0)
@@ -254,6 +254,13 @@ def _solve_hcs(scene, preset, progress):
         sc, mom = _scalars(scene, grids, u, zeta)
         T = sc["temperature"]
         sols.append((grids, u, zeta, ok, r, sc, mom))
+    return sols, c_max, calls, steps_all, cl
+
+
+def _solve_hcs(scene, preset, progress):
+    t0 = time.perf_counter()
+    p = PRESETS[preset]
+    sols, c_max, calls, steps_all, cl = _grid_solves(scene, p, progress)
     (_, _, _, ok1, r1, s1, _), (g2, u2, z2, ok2, r2, s2, mom2) = sols[-2], sols[-1]
     r4 = (p.points[-1] / p.points[-2]) ** 4
     best = {k: s2[k] + (s2[k] - s1[k]) / (r4 - 1.0) for k in s2}

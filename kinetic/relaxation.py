@@ -41,7 +41,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.integrate import BDF
-from scipy.special import logsumexp
 
 from . import diagnostics as dg
 from .dataset import (
@@ -50,9 +49,10 @@ from .dataset import (
     STATUS_OK,
 )
 from .grid.radial import RadialGrid
-from .operators.collision import CollisionOperator, Resolution
-from .operators.fokker_planck import FokkerPlanck
+from .operators.collision import Resolution
 from .grid.presets import PRESETS as STEADY_PRESETS
+from .relax_rate import KineticRate, ScalingDrift  # noqa: F401
+from .relax_start import Start, start_state
 
 __all__ = ["PRESETS", "KineticRate", "RelaxPreset", "ScalingDrift", "progress_printer", "relax"]
 
@@ -78,206 +78,6 @@ PRESETS = {name: RelaxPreset(points=p.points[-1], resolution=p.resolution, atol=
 name (kinetic.grid.presets.PRESETS), and the integrator's absolute tolerance on ln f."""
 
 
-class ScalingDrift(FokkerPlanck):
-    """div_c(c f) at the nodes: the Fokker-Planck operator with unit friction and no diffusion.
-
-    Point values from the log-derivative form of ``FokkerPlanck.evaluate`` with D = 0,
-    (div(c f)) / f = d + c u', u' by its fourth-order differences, then the same uniform
-    conservative correction (sum_a W_a out_a = 0 exactly). The parent returns zero for D = 0,
-    hence this override of ``evaluate`` only."""
-
-    def __init__(self, grid: RadialGrid):
-        super().__init__(grid, 1.0, 0.0)
-
-    def evaluate(self, u: np.ndarray, jac: bool = False):
-        d, v, V = self.grid.dim, self.grid.nodes, self.grid.weights
-        f = np.exp(u)
-        F = f * (d + v * (self.D1 @ u))
-        M, S = V @ f, V @ F
-        out = F - f * (S / M)
-        if not jac:
-            return out, None
-        dF = f[:, None] * (v[:, None] * self.D1) + np.diag(F)
-        dcorr = np.diag(f * (S / M)) + np.outer(f, ((V @ dF) * M - S * (V * f)) / M ** 2)
-        return out, dF - dcorr
-
-
-class KineticRate:
-    """Right-hand side dy/dt and its exact Jacobian for the state y = (ln f_1, ..., ln f_S[, ell]).
-
-    ``comoving``: the cooling frame of undriven scenes (module docstring); else the bath of the
-    scene. Counts operator evaluations (``evals``) and Jacobians (``jacs``)."""
-
-    def __init__(self, scene, grids, res: Resolution, comoving: bool):
-        self.grids = list(grids)
-        self.S = len(grids)
-        self.n = np.asarray(scene.densities, float)
-        self.comoving = comoving
-        self.op = CollisionOperator(scene, self.grids, res)
-        if comoving:
-            self.drift = [ScalingDrift(g) for g in self.grids]
-        else:
-            self.fp = [FokkerPlanck(g, scene.friction[i], scene.diffusion[i])
-                       for i, g in enumerate(self.grids)]
-        self.logW = [np.log(g.weights) for g in self.grids]
-        self.wE = [m * g.weights * g.nodes ** 2 for m, g in zip(scene.masses, self.grids)]
-        sizes = [g.points for g in self.grids]
-        self.off = np.concatenate([[0], np.cumsum(sizes)]).astype(int)
-        self.size = int(self.off[-1]) + (1 if comoving else 0)
-        self.evals = 0
-        self.jacs = 0
-        self.nu = None
-        self.last_s = 0.0
-
-    def split(self, y):
-        return [np.asarray(y[self.off[i]:self.off[i + 1]]) for i in range(self.S)]
-
-    def normalised(self, y):
-        """ln f_i of the physical (mass-normalised) distributions."""
-        return [ui + np.log(self.n[i]) - logsumexp(ui + self.logW[i])
-                for i, ui in enumerate(self.split(y))]
-
-    def __call__(self, t, y):
-        return self.evaluate(y, False)[0]
-
-    def jac(self, t, y):
-        return self.evaluate(y, True)[1]
-
-    def evaluate(self, y, jac=False):
-        """(dy/dt, Jacobian or None)."""
-        self.evals += 1
-        self.jacs += bool(jac)
-        u = self.normalised(y)
-        f = [np.exp(ui) for ui in u]
-        Q, nu, J = self.op.evaluate(u, jac=jac)
-        self.nu, self.Q = nu, Q
-        S = self.S
-        dG = [[None] * S for _ in range(S)]
-        if self.comoving:
-            lam = float(np.exp(y[-1]))
-            Dr = [d.evaluate(ui, jac) for d, ui in zip(self.drift, u)]
-            A = sum(w @ q for w, q in zip(self.wE, Q))
-            B = sum(w @ dr[0] for w, dr in zip(self.wE, Dr))
-            s = -lam * A / B
-            G = [lam * Q[i] + s * Dr[i][0] for i in range(S)]
-            if jac:
-                dA = [sum(self.wE[i] @ J[i][k] for i in range(S)) for k in range(S)]
-                dB = [self.wE[k] @ Dr[k][1] for k in range(S)]
-                ds = [-lam * (dA[k] * B - A * dB[k]) / B ** 2 for k in range(S)]
-                for i in range(S):
-                    for k in range(S):
-                        dG[i][k] = lam * J[i][k] + np.outer(Dr[i][0], ds[k])
-                    dG[i][i] = dG[i][i] + s * Dr[i][1]
-            self.last_s = s
-        else:
-            G = []
-            for i in range(S):
-                F, dF = self.fp[i].evaluate(u[i], jac=jac)
-                G.append(Q[i] + F)
-                if jac:
-                    for k in range(S):
-                        dG[i][k] = J[i][k] + (dF if k == i else 0.0)
-        r = [G[i] / f[i] for i in range(S)]
-        out = np.concatenate(r + ([np.array([s])] if self.comoving else []))
-        if not jac:
-            return out, None
-        M = np.zeros((self.size, self.size))
-        w = [g.weights * fk / nk for g, fk, nk in zip(self.grids, f, self.n)]
-        for i in range(S):
-            rows = slice(self.off[i], self.off[i + 1])
-            for k in range(S):
-                blk = dG[i][k] / f[i][:, None]
-                if k == i:
-                    blk = blk - np.diag(r[i])
-                # chain rule through the normalisation: d u'_k / d y_k = I - 1 w_k^T
-                M[rows, self.off[k]:self.off[k + 1]] = blk - np.outer(blk.sum(1), w[k])
-            if self.comoving:
-                M[rows, -1] = r[i]
-        if self.comoving:
-            for k in range(S):
-                M[-1, self.off[k]:self.off[k + 1]] = ds[k] - ds[k].sum() * w[k]
-            M[-1, -1] = s
-        return out, M
-
-
-# ------------------------------------------------------------------ initial state
-@dataclass
-class _Start:
-    """An isotropic start: ln f_i at physical speeds (callable per species) and T_i."""
-
-    log_f: list
-    temperature: np.ndarray
-    depth_speed: np.ndarray     # speed where f/f(0) = tail depth, in thermal speeds of T_i
-    grids: list | None = None   # the grids of a file start (kept when they fit the preset)
-    u: list | None = None
-
-
-def _maxwell_start(scene, temps, depth) -> _Start:
-    d = scene.dimension
-    T = np.asarray(temps, float)
-    if T.shape != (scene.n_species,) or not np.all(np.isfinite(T) & (T > 0)):
-        raise ValueError(f"initial temperatures = {T.tolist()}: need {scene.n_species} "
-                         "positive numbers (one per species)")
-    fns = []
-    for i in range(scene.n_species):
-        m, n, Ti = scene.masses[i], scene.densities[i], T[i]
-        fns.append(lambda v, m=m, n=n, Ti=Ti: (np.log(n) + 0.5 * d * np.log(m / (2 * np.pi * Ti))
-                                                - m * np.asarray(v) ** 2 / (2 * Ti)))
-    return _Start(fns, T, np.full(scene.n_species, np.sqrt(-np.log(depth))))
-
-
-def _file_start(scene, ds, depth) -> _Start:
-    """The final state of an earlier grid output (steady or relaxation): f(species, node) on the
-    reduced speeds c(species, node) with the species' temperatures."""
-    from .dataset import open_dataset
-
-    if not hasattr(ds, "data_vars"):
-        ds = open_dataset(ds)
-    if "f" not in ds or "speed" not in ds:
-        raise ValueError("initial.from: the file holds no grid distribution f (need the output of "
-                         "the grid solver or of a relaxation)")
-    if ds["f"].shape[0] != scene.n_species:
-        raise ValueError(f"initial.from: the file has {ds['f'].shape[0]} species, the scene "
-                         f"{scene.n_species}")
-    d = scene.dimension
-    fns, T, ds_speed, grids, us = [], [], [], [], []
-    for i in range(scene.n_species):
-        speeds = np.asarray(ds["speed"].values[i], float)
-        Ti = float(ds["temperature"].values[i])
-        s = np.sqrt(2 * Ti / scene.masses[i])
-        h = float(speeds[1] - speeds[0])
-        g = RadialGrid(d, speeds.size, s, speeds.size * h / s)
-        u = np.log(np.asarray(ds["f"].values[i], float) * scene.densities[i] / s ** d)
-        fns.append(lambda v, g=g, u=u: g.log_f(u, v))
-        T.append(Ti)
-        ds_speed.append(dg.depth_speed(g, u, scene.masses[i], Ti, depth))
-        grids.append(g)
-        us.append(u)
-    return _Start(fns, np.array(T), np.array(ds_speed), grids, us)
-
-
-def _start(scene, initial, depth) -> _Start:
-    if initial is None:
-        initial = scene.initial
-    if initial is None:
-        return _maxwell_start(scene, np.full(scene.n_species, scene.bath_temperature), depth)
-    if hasattr(initial, "anisotropic"):             # a kinetic.scene.Initial
-        if initial.anisotropic:
-            raise ValueError("initial.axis_temperatures / initial.drift: the radial grids hold "
-                             "isotropic states only (zero drift, equal axis temperatures)")
-        if initial.source is not None:
-            return _file_start(scene, initial.source, depth)
-        if initial.axis_temperatures is not None:
-            return _maxwell_start(scene, [row[0] for row in initial.axis_temperatures], depth)
-        if initial.temperatures is None:
-            return _maxwell_start(scene, np.full(scene.n_species, scene.bath_temperature), depth)
-        return _maxwell_start(scene, initial.temperatures, depth)
-    if isinstance(initial, str) or hasattr(initial, "data_vars") or hasattr(initial, "__fspath__"):
-        return _file_start(scene, initial, depth)
-    return _maxwell_start(scene, initial, depth)
-
-
-# ------------------------------------------------------------------ grids and records
 def _grids(scene, theta, c_max, points):
     return [RadialGrid(scene.dimension, points, float(np.sqrt(2 * theta[i] / scene.masses[i])),
                        float(c_max[i])) for i in range(scene.n_species)]
@@ -423,7 +223,7 @@ def relax(scene, t_end, output_times=None, preset="standard", progress=None, ini
         return _relax(scene, float(t_end), out_times, p, preset, progress, initial, steady_tol)
 
 
-def _reach(scene, start: _Start):
+def _reach(scene, start: Start):
     """Reduced speed each species' grid must reach at the start: its own depth speed, or the
     largest velocity kick (1 + alpha_ij) mu_ji v_j a partner j at its depth speed v_j gives it
     in one collision, whichever is larger (a cold species next to a hot one gets its tail from
@@ -437,7 +237,7 @@ def _reach(scene, start: _Start):
     return np.maximum(v_depth, kick) / v_th
 
 
-def _initial_y(scene, start: _Start, p: RelaxPreset, comoving: bool):
+def _initial_y(scene, start: Start, p: RelaxPreset, comoving: bool):
     lam2 = float(start.temperature @ scene.concentrations / scene.bath_temperature) \
         if comoving else 1.0
     theta = start.temperature / lam2
@@ -466,7 +266,7 @@ def _initial_y(scene, start: _Start, p: RelaxPreset, comoving: bool):
 def _relax(scene, t_end, out_times, p, preset_name, progress, initial, steady_tol):
     t_wall = time.perf_counter()
     comoving = scene.bath.recipe == "none"
-    start = _start(scene, initial, p.tail_depth)
+    start = start_state(scene, initial, p.tail_depth)
     grids, theta, c_max, y = _initial_y(scene, start, p, comoving)
     rate = KineticRate(scene, grids, p.resolution, comoving)
     records, stats = [], {"steps": 0, "evals": 0, "jacs": 0, "regrids": 0, "diag_evals": 0,

@@ -26,13 +26,13 @@ class WorkStarted(Exception):
 def tripwire(monkeypatch):
     def trip(*a, **k):
         raise WorkStarted("work started on bad input")
-    import kinetic.closure
+    import kinetic.closure_output
     import kinetic.methods.dsmc_run
     import kinetic.methods.grid
     monkeypatch.setattr(kinetic.methods.grid, "solve", trip)
     monkeypatch.setattr(kinetic.methods.dsmc_run, "runner_for", lambda scene: trip)
-    monkeypatch.setattr(kinetic.closure, "closure_dataset", trip)
-    monkeypatch.setattr(kinetic.closure, "closure_table", trip)
+    monkeypatch.setattr(kinetic.closure_output, "closure_dataset", trip)
+    monkeypatch.setattr(kinetic.closure_output, "closure_table", trip)
 
 
 def _bad(argv, capsys):

@@ -6,8 +6,9 @@ import time
 import numpy as np
 import pytest
 
-from kinetic.closure import (NoSteadyState, closure_dataset, closure_table,
-                             closure_temperatures, closure_temperatures_batch, cooling_terms)
+from kinetic.closure import (NoSteadyState, closure_temperatures, closure_temperatures_batch,
+                             cooling_terms)
+from kinetic.closure_output import closure_dataset, closure_table
 from kinetic.scene import Scene, SceneError, builtin_scenes, load_scene
 
 

@@ -79,9 +79,10 @@ def test_h_function_decreases_without_bath():
 def test_jacobian_is_exact():
     for recipe in (2, "none"):
         s = mixture(recipe=recipe)
-        from kinetic.relaxation import PRESETS, _initial_y, _start
+        from kinetic.relax_start import start_state
+        from kinetic.relaxation import PRESETS, _initial_y
         p = PRESETS["quick"]
-        grids, _, _, y = _initial_y(s, _start(s, [1.0, 0.5], p.tail_depth), p, recipe == "none")
+        grids, _, _, y = _initial_y(s, start_state(s, [1.0, 0.5], p.tail_depth), p, recipe == "none")
         rate = KineticRate(s, grids, p.resolution, recipe == "none")
         y = y + 0.2 * np.sin(np.arange(y.size))
         J = rate.evaluate(y, True)[1]

@@ -135,7 +135,7 @@ def test_every_module_says_what_it_holds():
 # --------------------------------------------------------------------- a method in one place
 def fake_run(scene, preset=None, progress=None):
     """A stand-in method: the closure's temperatures scaled by 1.01, with an error bar."""
-    from kinetic.closure import closure_dataset
+    from kinetic.closure_output import closure_dataset
     ds = closure_dataset(scene)
     ds.attrs["method"] = "fake"
     for v in ("temperature", "temperature_ratio"):

@@ -22,7 +22,7 @@ def _floats(text: str, what: str) -> list[float]:
 
 
 def main(args) -> int:
-    from ..closure import closure_dataset, closure_table
+    from ..closure_output import closure_dataset, closure_table
     from ..dataset import write_dataset
     from ..report import summary
 

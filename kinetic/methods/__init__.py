@@ -110,7 +110,7 @@ def _relax_applies(scene) -> str | None:
 
 
 register(Method(
-    "closure", "kinetic.closure:closure_dataset",
+    "closure", "kinetic.closure_output:closure_dataset",
     "Maxwellian closure of the energy balance (milliseconds)",
     style=dict(ls="--", marker=None, label="Maxwellian closure"), applies=_closure_applies))
 register(Method(

@@ -129,7 +129,7 @@ class CartesianCollisionOperator:
         """Collision terms for ln f ``u`` (list of (N, N) arrays): returns (Q, nu, gain), each a
         list per species: Q_i = sum_j J_ij, nu_i = sum_j nu_ij, gain_i = sum_j G~_ij."""
         self.calls += 1
-        S = len(u)
+        len(u)
         f = [np.exp(x) for x in u]
         raw = {}
         for p in self.pairs:

@@ -45,7 +45,7 @@ def compute(name: str, method: str):
     if method == "closure":
         if solve:
             return solve(scene, method="closure")
-        from kinetic.closure import closure_dataset
+        from kinetic.closure_output import closure_dataset
         return closure_dataset(scene)
     if method.startswith("grid_"):
         preset = method.split("_", 1)[1]

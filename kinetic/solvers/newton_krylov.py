@@ -1,0 +1,154 @@
+"""Matrix-free Newton-Krylov for the Cartesian steady states: GMRES on finite-difference
+Jacobian-vector products, preconditioned by the sparse local Jacobian (SuperLU); a constant mass
+term keeps the system regular.  docs/numerics.md#steady-solver.
+
+``newton_krylov`` is longer than 80 lines because the inexact-Newton loop (Eisenstat-Walker
+forcing terms, backtracking, stall detection) shares its state across one loop.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import LinearOperator, gmres, splu
+
+__all__ = ["NKResult", "Problem", "newton_krylov"]
+
+
+@dataclass
+class NKResult:
+    u: list
+    converged: bool
+    residual: float
+    newton_steps: int
+    operator_calls: int
+    linear_iterations: int
+    message: str
+
+
+class Problem:
+    """Residual of the discrete steady equations on given grids and operators."""
+
+    def __init__(self, scene, grids, op, fps):
+        self.grids, self.op, self.fps = grids, op, fps
+        self.n = scene.densities
+        self.sizes = [g.points ** 2 for g in grids]
+        self.off = np.concatenate([[0], np.cumsum(self.sizes)])
+
+    def split(self, x):
+        return [x[self.off[i]:self.off[i + 1]].reshape(g.points, g.points)
+                for i, g in enumerate(self.grids)]
+
+    def residual(self, x):
+        u = self.split(x)
+        Q, nu, gain = self.op.evaluate(u)
+        R = []
+        for i, ui in enumerate(u):
+            f = np.exp(ui)
+            mass = (self.grids[i].weight * f.sum() - self.n[i]) / self.n[i]
+            R.append(((Q[i] + self.fps[i].evaluate(ui)) / (nu[i] * f) + mass).ravel())
+        return np.concatenate(R), (nu, gain)
+
+    def preconditioner(self, x, aux, shift=0.0):
+        nu, gain = aux
+        lus = []
+        for i, ui in enumerate(self.split(x)):
+            f = np.exp(ui)
+            d = -(gain[i] / (nu[i] * f)).ravel() - shift
+            A = sp.diags(1.0 / nu[i].ravel()) @ self.fps[i].rate_jacobian(ui) + sp.diags(d)
+            lus.append(splu(A.tocsc()))
+
+        def apply(r):
+            return np.concatenate([lu.solve(r[self.off[i]:self.off[i + 1]])
+                                   for i, lu in enumerate(lus)])
+        N = self.off[-1]
+        return LinearOperator((N, N), matvec=apply)
+
+
+def _log_step(d):
+    """Newton step applied in ln f where f grows and in f where it shrinks (steady.py)."""
+    return np.where(d >= 0.0, d, np.log(np.maximum(1.0 + d, 1e-6)))
+
+
+def newton_krylov(problem, u0, tol=1e-9, max_newton=30, progress=None, eta_max=0.1,
+                  eta_fixed=None, max_step=5.0, max_ptc=60):
+    """Inexact Newton-Krylov for ``problem.residual`` = 0 from ``u0`` (list of arrays).
+
+    Steps are applied by ``_log_step`` with the growth limited to ``max_step`` e-folds per node
+    (a tail node that must rise by many e-folds takes several steps; the bulk keeps its Newton
+    step). ``eta_fixed``: a constant GMRES tolerance instead of the Eisenstat-Walker choice.
+    When no backtracking step lowers the RMS residual, pseudo-transient continuation takes over
+    (as in ``steady``): steps of (J - I/dt) delta = -R with a pseudo time step dt in units of
+    each node's collision time, accepted while the RMS residual stays below 10x its value,
+    dt grown by switched evolution relaxation (at least 1.25x while the merit falls), back to
+    plain Newton once dt exceeds 1e6; at most ``max_ptc`` such steps."""
+    calls0 = problem.op.calls
+    x = np.concatenate([np.asarray(u, float).ravel() for u in u0])
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        R, aux = problem.residual(x)
+        r, rms = float(np.abs(R).max()), float(np.sqrt(np.mean(R * R)))
+        k, lin, eta, rms_old = 0, 0, eta_max, None
+        dt, nptc = None, 0
+        while r >= tol and k < max_newton + nptc and np.isfinite(r) and nptc <= max_ptc:
+            k += 1
+            shift = 0.0 if dt is None else 1.0 / dt
+            M = problem.preconditioner(x, aux, shift)
+            scale = 1e-7 * (1.0 + np.sqrt(np.mean(x * x)))
+
+            def jv(v, x=x, R=R, shift=shift):
+                nv = np.sqrt(np.mean(v * v))
+                if nv == 0:
+                    return np.zeros_like(v)
+                e = scale / nv
+                return (problem.residual(x + e * v)[0] - R) / e - shift * v
+            if eta_fixed is not None:
+                eta = eta_fixed
+            elif rms_old is not None and dt is None:
+                eta = min(eta_max, max(0.9 * (rms / rms_old) ** 2, 1e-4, 0.5 * tol / rms))
+            count = [0]
+            A = LinearOperator((x.size, x.size), matvec=jv)
+            delta, info = gmres(A, -R, rtol=eta if dt is None else 0.1, restart=40, maxiter=3,
+                                M=M, callback=lambda _: count.__setitem__(0, count[0] + 1),
+                                callback_type="pr_norm")
+            lin += count[0]
+            delta = np.minimum(np.nan_to_num(delta, nan=0.0), max_step)
+            lam, accepted = 1.0, False
+            for _ in range(8 if dt is None else 1):
+                trial = x + _log_step(lam * delta)
+                try:
+                    Rt, auxt = problem.residual(trial)
+                    rmst = float(np.sqrt(np.mean(Rt * Rt)))
+                except np.linalg.LinAlgError:       # overflow in a trial state
+                    rmst = np.inf
+                ok = rmst < (1.0 - 1e-4 * lam) * rms if dt is None else rmst < 10.0 * rms
+                if np.isfinite(rmst) and ok:
+                    accepted = True
+                    break
+                lam *= 0.5
+            if dt is not None:
+                nptc += 1
+                if not accepted:
+                    dt *= 0.25
+                    if dt < 1e-6:
+                        break
+                    continue
+                dt *= min(10.0, max(1.25, rms / rmst)) if rmst < rms else 0.5
+                if dt > 1e6:
+                    dt = None
+            elif not accepted:
+                dt = 1.0            # switch to pseudo-transient continuation
+                continue
+            rms_old = rms
+            x, R, aux, rms = trial, Rt, auxt, rmst
+            r = float(np.abs(R).max())
+            if progress is not None:
+                progress(k, r)
+    conv = bool(r < tol)
+    msg = (f"converged: max relative residual {r:.2e} < {tol:.1e}" if conv else
+           f"not converged after {k} steps ({nptc} pseudo-transient): max relative residual "
+           f"{r:.2e}")
+    return NKResult(problem.split(x), conv, r, k, problem.op.calls - calls0, lin, msg)
+
+
+# ---------------------------------------------------------------- diagnostics
