@@ -37,7 +37,7 @@ def initial_temperatures(scene) -> np.ndarray:
     """Start from the Maxwellian closure's temperatures (close to the steady state) if the
     closure is available and converges, else from ``T_b``."""
     tb = np.full(scene.n_species, scene.bath_temperature)
-    if scene.bath.recipe == "none":
+    if not scene.bath.driven:
         return tb
     from kinetic.closure import closure_temperatures
     try:

@@ -271,10 +271,10 @@ def scene_arrays(scene: Scene) -> dict:
 
 
 def _check_scene(scene: Scene) -> None:
-    if scene.bath.recipe == "none":
+    if not scene.bath.driven:
         raise NoSteadyState("bath.recipe = 'none': no steady state (freely cooling, T -> 0); "
                             "the Maxwellian closure needs recipe 1, 2 or 'white_noise'")
-    if scene.bath.recipe == "white_noise" and np.all(scene.restitution == 1.0):
+    if scene.bath.white_noise and np.all(scene.restitution == 1.0):
         raise NoSteadyState("collisions.restitution = 1 with white noise: no steady state "
                             "(energy grows without bound); allowed range (0, 1) for white noise")
 

@@ -54,7 +54,7 @@ __all__ = ["hcs_newton", "solve_hcs", "tail_slopes"]
 
 
 def _check(scene):
-    if scene.bath.recipe != "none":
+    if scene.bath.driven:
         raise ValueError(f"solve_hcs: bath.recipe = {scene.bath.recipe!r}; the homogeneous "
                          "cooling state needs bath.recipe = 'none'")
     if np.all(np.asarray(scene.restitution) == 1.0):

@@ -199,7 +199,7 @@ def _check_args(scene, t_end, output_times, preset):
         out = np.unique(np.asarray(output_times, float).ravel())
         if out.size == 0 or out[0] < 0 or out[-1] > t_end or not np.all(np.isfinite(out)):
             raise ValueError(f"output_times: need finite times in [0, t_end = {t_end:g}]")
-    if scene.bath.recipe != "none" and np.any(np.asarray(scene.diffusion) <= 0):
+    if scene.bath.driven and np.any(np.asarray(scene.diffusion) <= 0):
         raise ValueError("relax: every species needs a positive bath noise, or bath.recipe = "
                          "'none' (free cooling)")
     return p, out
@@ -265,7 +265,7 @@ def _initial_y(scene, start: Start, p: RelaxPreset, comoving: bool):
 
 def _relax(scene, t_end, out_times, p, preset_name, progress, initial, steady_tol):
     t_wall = time.perf_counter()
-    comoving = scene.bath.recipe == "none"
+    comoving = not scene.bath.driven
     start = start_state(scene, initial, p.tail_depth)
     grids, theta, c_max, y = _initial_y(scene, start, p, comoving)
     rate = KineticRate(scene, grids, p.resolution, comoving)

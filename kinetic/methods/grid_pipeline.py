@@ -27,7 +27,7 @@ __all__ = ["GridSolution", "Pipeline", "build", "initial_guess", "check_scene"]
 
 def check_scene(scene) -> None:
     """Raise SolverError for scenes the grid solver does not treat."""
-    if scene.bath.recipe == "none":
+    if not scene.bath.driven:
         raise SolverError("bath.recipe = 'none': the grid solver computes driven steady states; "
                           "a freely cooling scene has none (use dsmc-check for the cooling state)")
     if np.any(scene.diffusion <= 0):

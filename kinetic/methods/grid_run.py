@@ -45,7 +45,7 @@ def run(scene, preset=None, points=None, progress=None, allow_large=False, **opt
         from ..errors import SolverError
         raise SolverError("a spatial scene (a [space] table) has no velocity-grid solution; "
                           "use the DSMC (method 'dsmc', `dsmc-check run`)")
-    if rep == "cartesian" or scene.bath.recipe == "none":
+    if rep == "cartesian" or not scene.bath.driven:
         return _other_steady(scene, rep, preset, progress, options)
     preset, over = scene_options(scene, preset, points, **options)
     from ..grid.presets import resolve_preset

@@ -126,11 +126,11 @@ class Scene:
             rest: Any = float(a[0, 0])
         else:
             rest = [list(map(float, row)) for row in self.restitution_matrix]
-        recipe: Any = int(self.bath.recipe) if self.bath.recipe in ("1", "2") else self.bath.recipe
+        recipe: Any = int(self.bath.recipe) if self.bath.has_friction else self.bath.recipe
         bath: dict[str, Any] = {"recipe": recipe, "temperature": (
             list(self.bath.axis_temperatures) if self.bath.axis_temperatures is not None
             else self.bath.temperature)}
-        if self.bath.recipe in ("1", "2"):
+        if self.bath.has_friction:
             bath["rate"] = self.bath.rate
         if self.bath.noise is not None:
             bath["noise"] = list(self.bath.noise)

@@ -35,3 +35,18 @@ class Bath:
     temperature: float
     noise: tuple[float, ...] | None = None
     axis_temperatures: tuple[float, ...] | None = None   # T_b per axis (anisotropic bath)
+
+    @property
+    def driven(self) -> bool:
+        """A bath that feeds energy (every recipe but "none")."""
+        return self.recipe != "none"
+
+    @property
+    def has_friction(self) -> bool:
+        """Recipes 1 and 2: friction and noise (an Ornstein-Uhlenbeck bath)."""
+        return self.recipe in ("1", "2")
+
+    @property
+    def white_noise(self) -> bool:
+        """White noise: diffusion without friction."""
+        return self.recipe == "white_noise"
