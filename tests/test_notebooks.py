@@ -55,7 +55,14 @@ def test_notebook_stripped_and_paired(name):
     assert src_nb == src_py, f"{name} and its .py pair differ: run `jupytext --sync notebooks/*.py`"
 
 
-@pytest.mark.parametrize("name", EXPECTED)
+#: notebooks whose small mode takes minutes on 2 cores (the spatial DSMC, the relaxation runs):
+#: executed in the slow tier
+SLOW_NOTEBOOKS = {"06_clustering.ipynb", "07_gravity_wall.ipynb",
+                  "08_relaxation_and_cooling.ipynb"}
+
+
+@pytest.mark.parametrize("name", [pytest.param(n, marks=[pytest.mark.slow] if n in SLOW_NOTEBOOKS
+                                               else []) for n in EXPECTED])
 def test_notebook_executes_small(name, monkeypatch, tmp_path):
     if not _kernel_available():
         pytest.skip("jupyter stack (nbclient, ipykernel, python3 kernel spec) not available")
