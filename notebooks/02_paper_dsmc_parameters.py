@@ -43,7 +43,7 @@ SIZE = os.environ.get("KINETIC_NOTEBOOK_SIZE", "small")   # "small" (CI, ~20 s) 
 FULL = SIZE == "full"
 PRESET = "standard" if FULL else "draft"
 PARTICLES = 20_000 if FULL else 4_000
-DSMC_TIME_MFT = 2000 if FULL else 300          # simulated time in mean free times tau_c
+DSMC_TIME_MFT = 2000 if FULL else 1200         # simulated time in mean free times tau_c
 FIG3_ALPHAS = [0.2, 0.5, 0.8] if FULL else [0.5]
 FIG3_M2M1 = [1, 2, 4, 6, 8, 10] if FULL else [2, 10]
 FIG4_M2M1 = [2, 10] if FULL else [10]

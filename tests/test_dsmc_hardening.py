@@ -13,6 +13,7 @@ import pytest
 
 from dsmc_check import analysis as A
 from dsmc_check import homogeneous as H
+from dsmc_check import sampling
 from kinetic.scene import Scene, load_scene
 
 
@@ -108,7 +109,7 @@ def test_free_cooling_a2_is_the_cooling_state_value():
 
 # ------------------------------------------------------------------------------- majorant
 def _no_bath_collisions(monkeypatch, sigmas, seed):
-    monkeypatch.setattr(H, "MAJORANT_SIGMAS", sigmas)
+    monkeypatch.setattr(sampling, "MAJORANT_SIGMAS", sigmas)
     scene = _one_species(2, 1.0, "none")
     system = H.system_from_scene(scene, 2000)
     rec = H.simulate(system, 20 * scene.mean_free_time(), scene.mean_free_time(), seed,
@@ -131,7 +132,7 @@ def test_majorant_without_bath_is_exact_even_when_too_small(monkeypatch):
 def test_majorant_exceedances_are_reported_in_the_message(monkeypatch):
     """With a bath the noise is unbounded: exceedances are counted, raise the bound, and the
     message says so."""
-    monkeypatch.setattr(H, "MAJORANT_SIGMAS", 1.0)
+    monkeypatch.setattr(sampling, "MAJORANT_SIGMAS", 1.0)
     ds = H.run(load_scene("elastic_mass10"), particles=500, time=5.0, seed=1, progress=False)
     assert ds.attrs["majorant_exceedances"] > 0
     assert "majorant exceeded" in ds.attrs["message"]

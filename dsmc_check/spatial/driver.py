@@ -206,7 +206,7 @@ def run(scene, particles=None, time=None, seed=None, progress=None):
     s = resolve(scene, particles, time, seed)
     if progress is None:
         progress = sys.stderr.isatty()
-    t_init = H._initial_temperatures(scene)
+    t_init = H.initial_temperatures(scene)
     wall0 = _time.perf_counter()
     eng = build_engine(scene, s, t_init)
     rec = sampling.simulate(eng, scene, s, progress=progress)

@@ -52,7 +52,7 @@ def simulate(eng, scene, s, progress=False):
     driver's ``simulate`` plus the spatial ones).  Stops cleanly on KeyboardInterrupt."""
     from kinetic.dataset import COMPONENT_EDGES, SPEED_EDGES
 
-    from ..homogeneous import _Progress
+    from kinetic.progress import Bar
 
     ns = scene.n_species
     m_planned = max(1, int(round(s.time / s.sample_interval)))
@@ -87,7 +87,7 @@ def simulate(eng, scene, s, progress=False):
     periodic = np.array([b == "periodic" for b in scene.space.boundaries], dtype=np.int64)
     cell_len = box / eng.nc
     reach = np.ceil(r_edges[-1] / cell_len - 1e-12).astype(np.int64)
-    bar = _Progress(s.time, progress)
+    bar = Bar(s.time, progress, label="dsmc ")
     done = 0
     interrupted = False
     import time as _t

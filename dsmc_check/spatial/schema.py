@@ -22,9 +22,5 @@ def homogeneous_dataset(scene, system, rec, cfg, wall):
     rec.setdefault("gmax_max", np.zeros(P))
     rec.setdefault("drift_t", None)
     rec.setdefault("axis_t", None)
-    try:
-        from .. import analysis
-    except ImportError:      # older layout: the builder lived in homogeneous.py
-        from .. import homogeneous as H
-        return H._dataset(scene, system, rec, cfg, wall, kd)
+    from .. import analysis
     return analysis.dataset(scene, system, [rec], cfg, wall, kd)

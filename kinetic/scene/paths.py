@@ -30,6 +30,7 @@ def parse_overrides(items) -> dict:
         if "=" not in item:
             raise SceneError(f"--set {item!r}: expected PATH=VALUE")
         k, v = item.split("=", 1)
+        changes.pop(k.strip(), None)          # a repeated path takes the place of its last use
         changes[k.strip()] = parse_value(v.strip())
     return changes
 

@@ -47,7 +47,7 @@ def main(quick: bool = False):
     # CPU figure is the per-core throughput when other processes share the machine)
     n = 100_000
     system = H.system_from_scene(sc, n)
-    t0 = H._initial_temperatures(sc)
+    t0 = H.initial_temperatures(sc)
     H.simulate(system, 2 * tau, 2 * tau, 0, t0)
     wall_r, cpu_r = [], []
     ncoll = ncand = nexc = 0

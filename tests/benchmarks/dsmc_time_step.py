@@ -77,7 +77,7 @@ def main(scene_name="paper_default"):
     # 2. measured costs of the exact scheme and of one sweep
     n = 100_000
     system = H.system_from_scene(sc, n)
-    t0 = H._initial_temperatures(sc)
+    t0 = H.initial_temperatures(sc)
     H.simulate(system, 4 * tau, 2 * tau, 0, t0)          # compile + relax
     per_coll, coll_rate = [], []
     for k in range(5):
