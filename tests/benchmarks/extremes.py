@@ -285,7 +285,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--preset", default="draft", choices=("draft", "standard", "fine"))
     ap.add_argument("--tiny", action="store_true", help="CI grids: points (12,), sizing 12")
-    ap.add_argument("--out", default="/work/scratch/extremes")
+    ap.add_argument("--out", default="extremes-results")
     ap.add_argument("--seed", type=int, default=6)
     ap.add_argument("--limit", type=int, default=None, help="only the first K points")
     ap.add_argument("--design-only", action="store_true")
