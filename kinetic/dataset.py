@@ -25,7 +25,7 @@ import xarray as xr
 __all__ = [
     "VARIABLES", "SPEED_EDGES", "COMPONENT_EDGES", "TAIL_C", "STATUS_OK", "STATUS_NOT_CONVERGED",
     "STATUS_FAILED", "new_dataset", "set_var", "set_status", "add_reduced_speed_coords",
-    "write_dataset", "open_dataset", "provenance",
+    "write_dataset", "open_dataset", "provenance", "remove_stale_temporaries",
 ]
 
 SPEED_EDGES = np.linspace(0.0, 6.0, 61)
@@ -234,13 +234,14 @@ def _netcdf_ready(ds: xr.Dataset) -> xr.Dataset:
     return ds
 
 
-def _remove_stale_temporaries(folder: Path, name: str) -> None:
-    """Delete ``<name>.tmp<pid>-*`` files whose writer process is gone (a killed writer)."""
-    for tmp in folder.glob(f"{name}.tmp*"):
-        pid = tmp.name[len(name) + 4:].split("-", 1)[0]
-        if not pid.isdigit():
-            alive = False      # the older naming without a pid: its writer ended long ago
-        else:
+def remove_stale_temporaries(folder: Path, name: str = "") -> int:
+    """Delete ``<name>.tmp<pid>-*`` files in ``folder`` (every ``*.tmp*`` file when ``name`` is
+    empty) whose writer process is gone: a writer killed mid-write.  Returns how many."""
+    n = 0
+    for tmp in Path(folder).glob(f"{name}*.tmp*" if not name else f"{name}.tmp*"):
+        pid = tmp.name.rsplit(".tmp", 1)[-1].split("-", 1)[0]
+        alive = False      # the older naming without a pid: its writer ended long ago
+        if pid.isdigit():
             try:
                 os.kill(int(pid), 0)
                 alive = True
@@ -251,8 +252,10 @@ def _remove_stale_temporaries(folder: Path, name: str) -> None:
         if not alive:
             try:
                 tmp.unlink()
+                n += 1
             except OSError:
                 pass
+    return n
 
 
 def write_dataset(ds: xr.Dataset, path) -> None:
@@ -261,7 +264,7 @@ def write_dataset(ds: xr.Dataset, path) -> None:
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
     folder.mkdir(parents=True, exist_ok=True)
-    _remove_stale_temporaries(folder, path.name)
+    remove_stale_temporaries(folder, path.name)
     fd, tmp = tempfile.mkstemp(dir=folder, prefix=f"{path.name}.tmp{os.getpid()}-")
     os.close(fd)
     try:

@@ -25,7 +25,7 @@ from .assemble import assemble
 from .model import Sweep, point_seed
 from .schedule import Schedule
 
-__all__ = ["work_folder", "make_tasks", "run_sweep", "SweepSummary", "remove_stale_temporaries"]
+__all__ = ["work_folder", "make_tasks", "run_sweep", "SweepSummary"]
 
 
 def _task_key(scene_json, method, preset, seed, dsmc) -> str:
@@ -123,30 +123,6 @@ class SweepSummary:
         return s
 
 
-def remove_stale_temporaries(folder: Path) -> int:
-    """Delete ``*.tmp<pid>-*`` files in ``folder`` whose writer process is gone (a writer
-    killed mid-write, see :func:`kinetic.dataset.write_dataset`); returns how many."""
-    n = 0
-    for tmp in folder.glob("*.tmp*"):
-        pid = tmp.name.rsplit(".tmp", 1)[-1].split("-", 1)[0]
-        alive = False
-        if pid.isdigit():
-            try:
-                os.kill(int(pid), 0)
-                alive = True
-            except ProcessLookupError:
-                alive = False
-            except PermissionError:
-                alive = True
-        if not alive:
-            try:
-                tmp.unlink()
-                n += 1
-            except OSError:
-                pass
-    return n
-
-
 def run_sweep(sw: Sweep, output, engine=None, progress: bool | None = None,
               retry_failed: bool = False, log=None, continuation: bool | None = None):
     """Run (or resume) sweep ``sw``; write the assembled dataset to ``output``.
@@ -161,6 +137,7 @@ def run_sweep(sw: Sweep, output, engine=None, progress: bool | None = None,
     output = Path(output)
     folder = work_folder(output)
     folder.mkdir(parents=True, exist_ok=True)
+    from ..dataset import remove_stale_temporaries
     remove_stale_temporaries(folder)
     tasks = make_tasks(sw, folder)
     todo = [t for t in tasks if not _finished(t["path"], retry_failed)]
