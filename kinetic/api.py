@@ -38,12 +38,13 @@ def solve_or_fail(scene, method: str, **options):
     SolverError, ValueError of a method's argument checks, an arithmetic error) comes back as
     a failed dataset that names it; programming errors propagate.  Used where one failing
     point must not stop the others (compare, sweep)."""
+    from .errors import SolverError
     from .methods import get
     t0 = _time.perf_counter()
     try:
         m = get(method)
         return m.runner()(scene, **m.select(options))
     except (ValueError, ArithmeticError) as exc:
-        name = type(exc).__name__
-        text = f"{method}: {exc}" if name in ("SolverError",) else f"{method}: {name}: {exc}"
+        text = (f"{method}: {exc}" if isinstance(exc, SolverError)
+                else f"{method}: {type(exc).__name__}: {exc}")
         return failed_dataset(scene, method, text, _time.perf_counter() - t0)
