@@ -37,6 +37,7 @@ from .closure import closure_temperatures
 from .grid.cartesian import CartesianGrid
 from .operators.cartesian_collision import CartesianCollisionOperator, CartesianResolution
 from .operators.cartesian_fp import CartesianFokkerPlanck
+from .methods.grid_budget import richardson
 from .scene import SceneError
 from .solvers.newton_krylov import NKResult, Problem, newton_krylov  # noqa: F401
 
@@ -373,13 +374,7 @@ def _solve(scene, preset, progress, axis_temperatures, forces, overrides):
         sols.append(s)
         start = transfer_start(s)
     scal = [_scalars(scene, s) for s in sols]
-    if len(sols) >= 2:
-        r4 = (p.points[-1] / p.points[-2]) ** 4
-        best = {k: scal[-1][k] + (scal[-1][k] - scal[-2][k]) / (r4 - 1.0) for k in scal[-1]}
-        grid_err = {k: np.abs(scal[-1][k] - scal[-2][k]) for k in best}
-    else:
-        best = scal[-1]
-        grid_err = {k: np.full_like(np.asarray(v, float), np.nan) for k, v in best.items()}
+    best, grid_err = richardson(p.points, scal)
     if p.quadrature_check:
         base = sols[0]
         sq = solve_on(scene, drv, theta, drift, p.points[0], p.c_max, refined(res),

@@ -36,7 +36,7 @@ import numpy as np
 from ..grid.presets import refined
 from .grid_pipeline import build
 
-__all__ = ["scalars", "Budget", "error_budget", "combine", "NOT_ESTIMATED"]
+__all__ = ["scalars", "richardson", "Budget", "error_budget", "combine", "NOT_ESTIMATED"]
 
 #: the quadrature part of a preset without a quadrature check, as stored in ``error_budget``
 NOT_ESTIMATED = "not estimated (preset without quadrature check)"
@@ -117,18 +117,25 @@ def includes(p) -> str:
             f"calibrated for >= 95 % coverage (docs/numerics.md, 'error model')")
 
 
-def error_budget(pipe, sols, theta, c_max) -> Budget:
-    """The budget of the final solves ``sols`` of a :class:`~.grid_pipeline.Pipeline` run."""
-    scene, p = pipe.scene, pipe.p
-    res = p.resolution
-    scal = [scalars(scene, s) for s in sols]
+def richardson(points, scal) -> tuple[dict, dict]:
+    """Fourth-order Richardson extrapolation of the scalars ``scal`` (one dict per grid of
+    ``points``) and the change between the two finest grids; NaN changes with one grid."""
     if len(scal) >= 2:
-        r4 = (p.points[-1] / p.points[-2]) ** 4
+        r4 = (points[-1] / points[-2]) ** 4
         best = {k: scal[-1][k] + (scal[-1][k] - scal[-2][k]) / (r4 - 1.0) for k in scal[-1]}
         grid_err = {k: np.abs(scal[-1][k] - scal[-2][k]) for k in best}
     else:
         best = scal[-1]
         grid_err = {k: np.full_like(np.asarray(v, float), np.nan) for k, v in best.items()}
+    return best, grid_err
+
+
+def error_budget(pipe, sols, theta, c_max) -> Budget:
+    """The budget of the final solves ``sols`` of a :class:`~.grid_pipeline.Pipeline` run."""
+    scene, p = pipe.scene, pipe.p
+    res = p.resolution
+    scal = [scalars(scene, s) for s in sols]
+    best, grid_err = richardson(p.points, scal)
     base = sols[0]
     quad_err = None
     if p.quadrature_check:
