@@ -59,7 +59,7 @@ def build_parser() -> argparse.ArgumentParser:
                    metavar="PATH=VALUE", help="override a scene field (repeatable), e.g. "
                                               "--set collisions.restitution=0.8")
     p.add_argument("--replicas", "-r", type=int, default=1, metavar="R",
-                   help="independent copies of the system, one process each, combined into one "
+                   help="independent copies of the system, one thread each, combined into one "
                         "estimate (default 1; 0: one per core)")
     p.add_argument("--overwrite", action="store_true",
                    help="let a result with status 1 or 2 replace an existing OUT.nc")

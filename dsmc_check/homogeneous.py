@@ -76,7 +76,7 @@ def resource_estimate(scene, particles: int, time: float, sample_interval: float
 
     Memory: the state (``N (d+1)`` float64) and a scratch copy, per-sample records
     (``~(7 S + P)`` float64 and one ``SeedSequence`` child of about 700 bytes per sample), the
-    histograms and the dataset's copies; times the replicas (processes).  Time: candidates
+    histograms and the dataset's copies; times the replicas.  Time: candidates
     ``~ 1.6 N t / tau_c`` (the majorant rate at the start; fewer once cooled) at
     :data:`_SECONDS_PER_CANDIDATE` plus a sweep over the particles per sample, per core.
     """
@@ -101,7 +101,7 @@ def run(scene, particles=None, time=None, seed=None, progress=None, replicas: in
     time: simulated time in reduced units (default ``[dsmc] time`` or
     :data:`DEFAULT_TIME_MFT` mean free times); seed: integer (default ``[dsmc] seed`` or 0);
     progress: None -> a bar on stderr only when stderr is a TTY; replicas: independent copies
-    of the N-particle system run in parallel processes, one per core
+    of the N-particle system run in parallel threads, one per core
     (:mod:`dsmc_check.replicas`), combined into one estimate; allow_large: skip the up-front
     memory and time limits (:mod:`kinetic.limits`); on_sampled: called without arguments when
     the sampling has ended (the command line then shields the analysis and the write from a

@@ -1,4 +1,4 @@
-"""Independent replicas of a homogeneous DSMC run, one process per core.
+"""Independent replicas of a homogeneous DSMC run, one thread per core.
 
 A DSMC estimate's standard error falls as ``1/sqrt(samples)``; R independent copies of the same
 N-particle system, each run for the requested time on its own core, give R times the samples in
@@ -9,12 +9,10 @@ that of one run of N particles, not of N/R), seeded with its own child
 single-replica run is bit-identical to the plain run).  :mod:`dsmc_check.analysis` pools their
 samples and batches and checks their scatter.
 
-A script that calls ``run(..., replicas=R)`` with R > 1 must guard its top level with
-``if __name__ == "__main__":`` (``spawn`` imports the main module in every worker).
-Processes are started with ``spawn`` (no fork of a parent holding threads or open netCDF files);
-each worker dies with its parent (Linux ``PR_SET_PDEATHSIG``).  Ctrl-C: every worker stops at its
-next sampling time and returns what it has (the records up to its last complete sample); further
-Ctrl-C presses while the results are collected are ignored.
+The replicas run in threads of this process (the kernels release the GIL; see
+:func:`run_replicas`).  Ctrl-C: every replica stops at its next sampling time and returns what it
+has (the records up to its last complete sample); further Ctrl-C presses while the results are
+collected are ignored.
 """
 from __future__ import annotations
 
@@ -56,62 +54,48 @@ def check_replicas(replicas) -> int:
     return r
 
 
-def _interrupt_once(signum, frame):
-    """First SIGINT in a worker: KeyboardInterrupt (stops the run cleanly); later ones ignored."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    raise KeyboardInterrupt
-
-
-def _worker_init():
-    try:  # die with the parent (Linux)
-        import ctypes
-        libc = ctypes.CDLL("libc.so.6", use_errno=True)
-        libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
-    except (OSError, AttributeError):  # pragma: no cover - not Linux
-        pass
-    signal.signal(signal.SIGINT, _interrupt_once)
-
-
-def _simulate(args):
+def _simulate(system, t_end, dt, seed, t_init, progress, stop):
     from .sampling import simulate
-    system, t_end, dt, seed, t_init, progress, edges = args
-    return simulate(system, t_end, dt, seed, t_init, progress=progress, edges=edges)
+    return simulate(system, t_end, dt, seed, t_init, progress=progress, stop=stop)
 
 
 def run_replicas(system, t_end, dt, seed, t_init, replicas: int, progress: bool):
-    """Records of ``replicas`` independent runs (:func:`dsmc_check.homogeneous.simulate`)."""
-    from .sampling import histogram_edges, simulate
+    """Records of ``replicas`` independent runs (:func:`dsmc_check.sampling.simulate`), one
+    thread each.
+
+    Threads, not processes: the event kernels release the GIL (``nogil``), so R threads use R
+    cores with no start-up (a spawned process would import numba, numpy and the cached kernels
+    again: about 5 s, which ate the gain of short runs) and no copies of the system.  The Python
+    work between kernel calls is a few numpy operations per sampling interval.  Ctrl-C reaches
+    the main thread only: it sets a shared stop flag that every replica checks at its next
+    sampling time; the records up to each replica's last complete sample are returned.
+    """
+    from .sampling import simulate
 
     if replicas == 1:
         return [simulate(system, t_end, dt, seed, t_init, progress=progress)]
     import concurrent.futures as cf
-    import multiprocessing as mp
+    import threading
 
     seeds = np.random.SeedSequence(seed).spawn(replicas)
-    edges = histogram_edges()
-    jobs = [(system, t_end, dt, seeds[r], t_init, progress and r == 0, edges)
-            for r in range(replicas)]
-    ex = cf.ProcessPoolExecutor(max_workers=replicas, mp_context=mp.get_context("spawn"),
-                                initializer=_worker_init)
+    stop = threading.Event()
+    ex = cf.ThreadPoolExecutor(max_workers=replicas, thread_name_prefix="dsmc-replica")
     try:
-        futures = [ex.submit(_simulate, j) for j in jobs]
+        futures = [ex.submit(_simulate, system, t_end, dt, seeds[r], t_init,
+                             progress and r == 0, stop) for r in range(replicas)]
         try:
-            cf.wait(futures)
+            while not all(f.done() for f in futures):
+                cf.wait(futures, timeout=0.2)
         except KeyboardInterrupt:
-            # stop the workers at their next sampling time (they may not have seen the signal
-            # if it was sent to this process only), then collect what they computed
+            stop.set()
             old = signal.signal(signal.SIGINT, signal.SIG_IGN)
             try:
-                for p in list(getattr(ex, "_processes", {}).values()):
-                    try:
-                        os.kill(p.pid, signal.SIGINT)
-                    except OSError:
-                        pass
                 cf.wait(futures)
             finally:
                 signal.signal(signal.SIGINT, old)
         recs = [f.result() for f in futures]
     finally:
+        stop.set()
         ex.shutdown(wait=True, cancel_futures=True)
     if progress:
         sys.stderr.flush()

@@ -115,7 +115,7 @@ def histogram_edges():
 
 def simulate(system: System, t_end: float, sample_interval: float, seed,
              t_init: np.ndarray, progress: bool = False, hist_block: int | None = None,
-             edges=None):
+             edges=None, stop=None):
     """Run the particle system; returns a dict of raw per-sample records (see :func:`run`).
 
     ``seed``: an integer or a ``numpy.random.SeedSequence`` (replicas pass their own child).
@@ -126,8 +126,9 @@ def simulate(system: System, t_end: float, sample_interval: float, seed,
     velocities and per-axis variances are recorded in ``drift_t``, ``axis_t``).
     ``edges``: the histogram edges (default :func:`histogram_edges`; a replica process gets
     them from its parent and need not import the dataset module).
-    Stops cleanly on KeyboardInterrupt (``interrupted`` = True, records up to the last
-    completed sampling interval).
+    Stops cleanly on KeyboardInterrupt or when ``stop`` (a ``threading.Event``, set by the
+    replicas' main thread on Ctrl-C) is set: ``interrupted`` = True, records up to the last
+    completed sampling interval.
     """
     SPEED_EDGES, COMPONENT_EDGES = histogram_edges() if edges is None else edges
 
@@ -177,6 +178,8 @@ def simulate(system: System, t_end: float, sample_interval: float, seed,
     cpu0 = _time.thread_time()
     try:
         for k in range(n_samples):
+            if stop is not None and stop.is_set():
+                raise KeyboardInterrupt
             rs = K.seed_state(children[k + 1])
             t_target = (k + 1) * sample_interval
             eb = e_bath[k]

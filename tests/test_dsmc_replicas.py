@@ -1,4 +1,4 @@
-"""Independent DSMC replicas in processes, combined into one estimate (issue 17)."""
+"""Independent DSMC replicas in threads, combined into one estimate (issue 17)."""
 from __future__ import annotations
 
 import numpy as np
@@ -19,10 +19,8 @@ def test_replica_count_is_checked():
             R.check_replicas(bad)
 
 
-@pytest.mark.slow
-def test_two_replicas_in_processes_are_combined():
-    """(slow: two worker processes start, import numpy and load the kernels, 5-15 s on the
-    shared machine.)  Two processes, own seeds: per-replica temperatures differ, the combined value is their
+def test_two_replicas_in_threads_are_combined():
+    """Two threads, own seeds: per-replica temperatures differ, the combined value is their
     pooled mean, the combined error is smaller than either replica's, elastic T = T_b holds."""
     scene = load_scene("elastic_mass10")
     ds = H.run(scene, particles=1000, time=60.0, seed=3, progress=False, replicas=2)
@@ -34,6 +32,37 @@ def test_two_replicas_in_processes_are_combined():
     assert np.all(np.abs(t - 1.0) < 5 * se), (t, se)
     one = H.run(scene, particles=1000, time=60.0, seed=3, progress=False)
     assert np.all(ds["temperature_stderr"].values < one["temperature_stderr"].values * 1.05)
+
+
+def test_threaded_replicas_equal_the_same_seeds_run_one_after_the_other():
+    """Threads share nothing that a replica's numbers depend on: each thread's records are
+    bit-identical to a serial run with the same child seed (a shared random state, a shared
+    accumulator or a race in the kernels would break this)."""
+    from dsmc_check.sampling import initial_temperatures, simulate
+
+    scene = load_scene("paper_default")
+    system = H.system_from_scene(scene, 600)
+    t0 = initial_temperatures(scene)
+    recs = R.run_replicas(system, 8.0, 0.5, 11, t0, 2, False)
+    kids = np.random.SeedSequence(11).spawn(2)
+    for r in range(2):
+        ref = simulate(system, 8.0, 0.5, kids[r], t0)
+        for key in ("moments", "e_coll", "e_bath", "n_coll", "velocities"):
+            assert np.array_equal(recs[r][key], ref[key]), (r, key)
+    assert not np.array_equal(recs[0]["moments"], recs[1]["moments"])
+
+
+def test_stop_flag_ends_every_replica_at_a_sampling_time():
+    import threading
+
+    from dsmc_check.sampling import initial_temperatures, simulate
+
+    scene = load_scene("paper_default")
+    system = H.system_from_scene(scene, 400)
+    stop = threading.Event()
+    stop.set()
+    rec = simulate(system, 50.0, 0.5, 1, initial_temperatures(scene), stop=stop)
+    assert rec["interrupted"] and rec["n_done"] == 0
 
 
 def test_replicas_that_disagree_are_flagged_and_inflated():

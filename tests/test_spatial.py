@@ -132,11 +132,40 @@ def _cell_system(n=4000, ncell=(10, 10), masses=(0.5, 5.0), seed=1):
     m = np.asarray(masses)
     v = rng.standard_normal((n, 2)) / np.sqrt(m[sp])[:, None]
     nc = np.asarray(ncell, dtype=np.int64)
-    out = [np.empty_like(x), np.empty_like(v), np.empty_like(sp), np.empty_like(sp)]
+    out = [np.empty_like(x), np.empty_like(v), np.empty_like(sp), np.empty_like(sp),
+           np.empty_like(sp)]
     start = np.zeros(int(nc.prod()) + 1, dtype=np.int64)
-    sort_particles(x, v, sp, np.arange(n), box, nc, np.empty(n, dtype=np.int64), start,
-                   np.empty(n, dtype=np.int64), *out)
+    counts = np.zeros((3, int(nc.prod())), dtype=np.int64)
+    sort_particles(x, v, sp, np.arange(n), np.full(n, -1), box, nc, np.empty(n, dtype=np.int64),
+                   start, counts, *out)
     return out[0], out[1], out[2], start, box, nc, m
+
+
+@pytest.mark.parametrize("blocks", [1, 2, 3, 7])
+def test_cell_sort_is_the_stable_order_for_any_block_count(blocks):
+    """The parallel counting sort gives the unique stable order by cell (numpy's stable
+    argsort of the cell index), whatever the number of blocks, and carries every array along."""
+    from dsmc_check.spatial.cells import cell_of
+
+    rng = np.random.default_rng(5)
+    n, box, nc = 3001, np.array([4.0, 6.0]), np.array([5, 7], dtype=np.int64)
+    x = rng.random((n, 2)) * box
+    x[:7] = box * np.array([0.9999999, 0.0])  # last column, first row
+    v = rng.standard_normal((n, 2))
+    sp = rng.integers(0, 3, n)
+    pid = rng.permutation(n).astype(np.int64)
+    last = rng.integers(-1, n, n)
+    out = [np.empty_like(x), np.empty_like(v), np.empty_like(sp), np.empty_like(pid),
+           np.empty_like(last)]
+    start = np.zeros(36, dtype=np.int64)
+    counts = np.zeros((blocks, 35), dtype=np.int64)
+    sort_particles(x, v, sp, pid, last, box, nc, np.empty(n, dtype=np.int64), start, counts,
+                   *out)
+    cid = np.array([cell_of(p, box, nc) for p in x])
+    order = np.argsort(cid, kind="stable")
+    for a, b in zip((x, v, sp, pid, last), out):
+        assert np.array_equal(a[order], b)
+    assert np.array_equal(start, np.concatenate([[0], np.cumsum(np.bincount(cid, minlength=35))]))
 
 
 @pytest.mark.parametrize("alpha", [1.0, 0.5])
@@ -245,10 +274,11 @@ def test_ideal_gas_correlation_has_dimension_two_and_unit_structure_factor():
     x = rng.random((n, 2)) * box
     sp = (np.arange(n) % 2).astype(np.int64)
     nc = np.array([8, 8])
-    bufs = [np.empty_like(x), np.empty_like(x), np.empty_like(sp), np.empty_like(sp)]
+    bufs = [np.empty_like(x), np.empty_like(x), np.empty_like(sp), np.empty_like(sp),
+            np.empty_like(sp)]
     start = np.zeros(65, dtype=np.int64)
-    sort_particles(x, x.copy(), sp, np.arange(n), box, nc, np.empty(n, dtype=np.int64), start,
-                   np.empty(n, dtype=np.int64), *bufs)
+    sort_particles(x, x.copy(), sp, np.arange(n), np.zeros(n, dtype=np.int64), box, nc,
+                   np.empty(n, dtype=np.int64), start, np.zeros((2, 64), dtype=np.int64), *bufs)
     x, sp = bufs[0], bufs[2]
     r_edges = np.geomspace(0.1, 5.0, 20)
     centres = np.arange(0, n, 10, dtype=np.int64)

@@ -2,16 +2,23 @@
 
 Cell ``(i_0, ..., i_{d-1})`` with ``i_k = floor(x_k n_k / L_k)`` has the flat index
 ``i_0 + n_0 (i_1 + n_1 i_2)``.  :func:`sort_particles` computes every particle's cell, counts them,
-and gathers ``x, v, sp, pid`` into cell order (a stable counting sort, O(N + cells)), so that the
-particles of cell ``c`` are ``start[c]:start[c+1]`` and contiguous in memory.
+and moves ``x, v, sp, pid, last`` into cell order (a stable counting sort, O(N + cells)), so that
+the particles of cell ``c`` are ``start[c]:start[c+1]`` and contiguous in memory.
+
+Parallel counting sort: the particles are cut into ``B`` contiguous blocks (one per thread);
+each block counts its particles per cell (``counts[b, c]``), the offsets
+``start[c] + sum_{b' < b} counts[b', c]`` give every block its own slots in every cell, and each
+block scatters its particles into them in their order.  The result is the unique stable order
+(by cell, then by the previous position), so it does not depend on ``B`` or the thread count.
 """
 from __future__ import annotations
 
+import numpy as np
 from numba import njit, prange
 
 from .rng import JIT_OPTIONS, PARALLEL_OPTIONS
 
-__all__ = ["cell_of", "sort_particles"]
+__all__ = ["cell_of", "sort_particles", "block_count"]
 
 
 @njit(**JIT_OPTIONS)
@@ -32,45 +39,60 @@ def cell_of(xp, box, nc):
 
 
 @njit(**PARALLEL_OPTIONS)
-def _cell_ids(x, box, nc, cid):
-    for p in prange(x.shape[0]):
-        cid[p] = cell_of(x[p], box, nc)
+def _count_blocks(x, box, nc, cid, counts):
+    """Cell of every particle (``cid``) and ``counts[b, c]``: particles of block b in cell c."""
+    nb = counts.shape[0]
+    n = x.shape[0]
+    for b in prange(nb):
+        counts[b, :] = 0
+        for p in range(b * n // nb, (b + 1) * n // nb):
+            c = cell_of(x[p], box, nc)
+            cid[p] = c
+            counts[b, c] += 1
 
 
 @njit(**JIT_OPTIONS)
-def _count(cid, start):
-    start[:] = 0
-    for p in range(cid.shape[0]):
-        start[cid[p] + 1] += 1
-    for c in range(start.shape[0] - 1):
-        start[c + 1] += start[c]
-
-
-@njit(**JIT_OPTIONS)
-def _order(cid, start, order):
-    fill = start[:-1].copy()
-    for p in range(cid.shape[0]):
-        c = cid[p]
-        order[fill[c]] = p
-        fill[c] += 1
+def _offsets(counts, start):
+    """``start`` (ncell + 1,) cell starts; ``counts`` becomes each block's first slot per cell."""
+    nb, ncell = counts.shape
+    total = 0
+    for c in range(ncell):
+        start[c] = total
+        for b in range(nb):
+            k = counts[b, c]
+            counts[b, c] = total
+            total += k
+    start[ncell] = total
 
 
 @njit(**PARALLEL_OPTIONS)
-def _gather(order, x, v, sp, pid, x2, v2, sp2, pid2):
+def _scatter(cid, slots, x, v, sp, pid, last, x2, v2, sp2, pid2, last2):
+    nb = slots.shape[0]
+    n = x.shape[0]
     d = x.shape[1]
-    for q in prange(order.shape[0]):
-        p = order[q]
-        for c in range(d):
-            x2[q, c] = x[p, c]
-            v2[q, c] = v[p, c]
-        sp2[q] = sp[p]
-        pid2[q] = pid[p]
+    for b in prange(nb):
+        for p in range(b * n // nb, (b + 1) * n // nb):
+            c = cid[p]
+            q = slots[b, c]
+            slots[b, c] = q + 1
+            for k in range(d):
+                x2[q, k] = x[p, k]
+                v2[q, k] = v[p, k]
+            sp2[q] = sp[p]
+            pid2[q] = pid[p]
+            last2[q] = last[p]
 
 
-def sort_particles(x, v, sp, pid, box, nc, cid, start, order, x2, v2, sp2, pid2):
+def sort_particles(x, v, sp, pid, last, box, nc, cid, start, counts, x2, v2, sp2, pid2, last2):
     """Sort by cell: fills ``start`` (ncell + 1,) and writes the reordered arrays into
-    ``x2, v2, sp2, pid2`` (the caller swaps the buffers).  ``cid``, ``order`` are (N,) work."""
-    _cell_ids(x, box, nc, cid)
-    _count(cid, start)
-    _order(cid, start, order)
-    _gather(order, x, v, sp, pid, x2, v2, sp2, pid2)
+    ``x2, v2, sp2, pid2, last2`` (the caller swaps the buffers).  ``cid`` (N,) and ``counts``
+    (B, ncell) are work arrays; B, the number of blocks, is free (the result is the same)."""
+    _count_blocks(x, box, nc, cid, counts)
+    _offsets(counts, start)
+    _scatter(cid, counts, x, v, sp, pid, last, x2, v2, sp2, pid2, last2)
+
+
+def block_count(threads: int, n: int) -> int:
+    """Blocks of the parallel sort: one per available thread, at least 4096 particles each."""
+    return int(max(1, min(int(threads), n // 4096)))
+

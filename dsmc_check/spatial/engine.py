@@ -162,9 +162,10 @@ class Engine:
         self.n_init = np.zeros(ns, dtype=np.int64)
         self.n_lonely = np.zeros(1, dtype=np.int64)
         # sort buffers
+        from .cells import block_count
         self.cid = np.empty(n, dtype=np.int64)
-        self.order = np.empty(n, dtype=np.int64)
         self.start = np.zeros(self.ncell + 1, dtype=np.int64)
+        self._counts = np.zeros((block_count(numba.config.NUMBA_NUM_THREADS, n), self.ncell), dtype=np.int64)
         self._x2 = np.empty_like(self.x)
         self._v2 = np.empty_like(self.v)
         self._sp2 = np.empty_like(self.sp)
@@ -182,16 +183,15 @@ class Engine:
         before = numba.get_num_threads()
         numba.set_num_threads(self.threads)
         try:
-            sort_particles(self.x, self.v, self.sp, self.pid, self.box, self.nc, self.cid,
-                           self.start, self.order, self._x2, self._v2, self._sp2,
-                           self._pid2)
+            sort_particles(self.x, self.v, self.sp, self.pid, self.last, self.box, self.nc,
+                           self.cid, self.start, self._counts, self._x2, self._v2, self._sp2,
+                           self._pid2, self._last2)
         finally:
             numba.set_num_threads(before)
         self.x, self._x2 = self._x2, self.x
         self.v, self._v2 = self._v2, self.v
         self.sp, self._sp2 = self._sp2, self.sp
         self.pid, self._pid2 = self._pid2, self.pid
-        np.take(self.last, self.order, out=self._last2)
         self.last, self._last2 = self._last2, self.last
 
     def _flight(self, h, key):

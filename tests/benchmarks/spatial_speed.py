@@ -59,7 +59,7 @@ def main(max_n=1e5):
     for n in (1e3, 1e4, 1e5, 1e6):
         if n > max_n:
             break
-        steps = int(max(20, min(2000, 2e7 / n)))
+        steps = int(max(50, min(2000, 2e7 / n)))
         base = None
         for th in sorted({1, nt}):
             npart, wall, cpu, coll = bench(int(n), th, steps)
