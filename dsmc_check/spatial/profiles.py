@@ -34,7 +34,7 @@ from numba import njit
 from ..kernels import JIT_OPTIONS
 
 __all__ = ["height_edges", "n_moments", "accumulate", "reduce_profiles", "strip_pdfs",
-           "density_peak", "MIN_COUNT"]
+           "density_peak", "density_peak_batches", "MIN_COUNT"]
 
 #: fewest particles in a bin and batch for a temperature estimate
 MIN_COUNT = 4
@@ -223,3 +223,22 @@ def density_peak(centres, density):
     if a >= 0:
         return float(x1)
     return float(min(max(-b / (2 * a), x0), x2))
+
+
+def density_peak_batches(centres, batch_counts):
+    """Height of the density maximum and its batch-means standard error.
+
+    ``batch_counts`` (B, nb): particle counts per height bin in each batch, divided by the bin
+    widths (any common factor cancels).  Returns ``(peak, err)``: the peak of the pooled profile
+    (:func:`density_peak`) and ``std_b(p_b) / sqrt(B)`` with ``p_b`` the peak of batch ``b``'s
+    own profile (nan with fewer than 2 batches).  The maximum is not a smooth function of the
+    profile (it jumps between bins): a jackknife, whose leave-one-out profiles keep the same
+    largest bin, misses those jumps; the spread of the batches' own maxima also shows a maximum that the data
+    do not determine (a flat profile), and errs on the safe side."""
+    c = np.asarray(batch_counts, dtype=np.float64)
+    peak = density_peak(centres, c.sum(axis=0))
+    nb = c.shape[0]
+    if nb < 2:
+        return peak, math.nan
+    per = np.array([density_peak(centres, c[b]) for b in range(nb)])
+    return peak, float(np.nanstd(per, ddof=1) / math.sqrt(np.isfinite(per).sum()))

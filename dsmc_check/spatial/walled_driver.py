@@ -307,8 +307,13 @@ def walled_dataset(scene, res):
     nb = res["wall_power"].shape[0]
     cb = com[: (com.shape[0] // nb) * nb].reshape(nb, -1, com.shape[1]).mean(axis=1)
     D.set_var(ds, "centre_of_mass_height_err", ("species",), cb.std(axis=0, ddof=1) / math.sqrt(nb))
-    D.set_var(ds, "density_max_height", ("species",),
-              [P.density_peak(pr["centres"], pr["density"][i]) for i in range(scene.n_species)])
+    counts = res["sums"][..., 0].sum(axis=1) / np.diff(pr["edges"])     # (B, S, bins)
+    peaks = [P.density_peak_batches(pr["centres"], counts[:, i]) for i in range(scene.n_species)]
+    D.set_var(ds, "density_max_height", ("species",), [p[0] for p in peaks],
+              long_name="height of the maximum of n_i(y) (box coordinate; harmonic wall: its "
+              "mean position is y = A)")
+    D.set_var(ds, "density_max_height_err", ("species",), [p[1] for p in peaks],
+              long_name="density-maximum height, batch-means standard error")
     for key, long in (("wall_power", "mean power injected by the bottom wall"),
                       ("dissipation", "mean collisional dissipation")):
         b = res[key]

@@ -82,7 +82,7 @@ def assemble(sw: Sweep, tasks: list, results: dict | None = None) -> xr.Dataset:
         out.coords["point"] = ("point", np.arange(P), {"long_name": "sweep point index",
                                                        "units": "1"})
     for a in sw.axes:
-        out.coords[a.name] = (pdims[0] if sw.mode == "list" else a.name, np.asarray(a.values),
+        out.coords[a.name] = (pdims[0] if sw.mode == "list" else a.name, _coord_values(a),
                               {"long_name": a.long_name, "units": a.units, "path": a.path})
 
     def put(name, dims, arr, attrs):
@@ -103,6 +103,20 @@ def assemble(sw: Sweep, tasks: list, results: dict | None = None) -> xr.Dataset:
     out.attrs.update(_attrs(sw, status))
     out.attrs.update(provenance())
     return out
+
+
+def _coord_values(axis) -> np.ndarray:
+    """The coordinate of an axis: its values; for an axis over a whole scene table (values are
+    tables, e.g. ``path = "space.bottom_wall"``), the values of the one key that differs
+    between them (e.g. the wall's frequency), else each table as JSON text."""
+    vals = list(axis.values)
+    if not all(isinstance(v, dict) for v in vals):
+        return np.asarray(vals)
+    keys = sorted({k for v in vals for k in v})
+    varying = [k for k in keys if len({json.dumps(v.get(k)) for v in vals}) > 1]
+    if len(varying) == 1 and all(isinstance(v.get(varying[0]), (int, float)) for v in vals):
+        return np.asarray([v[varying[0]] for v in vals], dtype=float)
+    return np.asarray([json.dumps(v, sort_keys=True) for v in vals])
 
 
 def _attrs(sw: Sweep, status) -> dict:
