@@ -18,7 +18,13 @@ from numba import njit, prange
 
 from .rng import JIT_OPTIONS, PARALLEL_OPTIONS
 
-__all__ = ["cell_of", "sort_particles", "block_count"]
+__all__ = ["cell_of", "sort_particles", "block_count", "accessible_volumes",
+           "MIN_ACCESSIBLE_FRACTION"]
+
+#: smallest accessible part of a cell crossed by the moving wall, as a fraction of the cell
+#: (a particle resting on the wall in a cell that the wall covers almost entirely must not
+#: collide at a rate that diverges as the accessible part goes to 0)
+MIN_ACCESSIBLE_FRACTION = 0.05
 
 
 @njit(**JIT_OPTIONS)
@@ -96,3 +102,21 @@ def block_count(threads: int, n: int) -> int:
     """Blocks of the parallel sort: one per available thread, at least 4096 particles each."""
     return int(max(1, min(int(threads), n // 4096)))
 
+
+
+@njit(**JIT_OPTIONS)
+def accessible_volumes(row_edges, base, y_floor, vol):
+    """Accessible volume of every cell when the region below ``y_floor`` is closed (the harmonic
+    wall at its current height ``Y_w(t)``): for cell ``c`` in height row ``r = c // n_low``
+    (``n_low = vol.size // (row_edges.size - 1)`` cells per row, ``base`` the product of their
+    horizontal widths), ``vol[c] = base * max(e_{r+1} - max(e_r, y_floor), f (e_{r+1} - e_r))``
+    with ``f`` = :data:`MIN_ACCESSIBLE_FRACTION` (rows wholly above the wall: the full cell)."""
+    nr = row_edges.shape[0] - 1
+    nlow = vol.shape[0] // nr
+    for r in range(nr):
+        lo = row_edges[r]
+        hi = row_edges[r + 1]
+        h = hi - max(lo, y_floor)
+        h = max(h, MIN_ACCESSIBLE_FRACTION * (hi - lo))
+        for c in range(r * nlow, (r + 1) * nlow):
+            vol[c] = base * h

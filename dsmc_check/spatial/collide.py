@@ -1,8 +1,11 @@
 """Collision step of the spatial DSMC: positions frozen, each cell evolves for a time dt.
 
 **hard_sphere** (:func:`collide_hard_sphere`): the Kac master equation of the particles of a cell,
-pair (a, b) colliding at rate ``k_ij |g_ab|`` with ``k_ij = sigma_ij^(d-1) B_1 w / V_cell``
-(w the real particles per simulated one, docs/physics.md#collision-integral), solved exactly over dt by uniformisation:
+pair (a, b) colliding at rate ``k_ij |g_ab|`` with ``k_ij = sigma_ij^(d-1) B_1 w / V_c``
+(w the real particles per simulated one, docs/physics.md#collision-integral; ``V_c`` the area
+(volume) of cell c that the particles can reach at the step's time: the full cell, or for a cell
+crossed by the harmonic wall its part above the wall, cells.accessible_volumes), solved exactly
+over dt by uniformisation:
 candidates arrive at the majorant rate ``n(n-1)/2 k_max G`` (exponential gaps), the pair is drawn
 uniformly and accepted with probability ``k_ij |g| / (k_max G)``.  ``G = r_1 + r_2`` with r_1 >= r_2
 the two largest ``|v_a - u|`` in the cell (u the cell's mean velocity), a strict bound of every
@@ -16,7 +19,10 @@ with its own random stream ``block_state(key, k)``.
 **fixed_rate** (:func:`collide_fixed_rate`): the paper's rule (Sec. III B, after Baldassarri et
 al.): each particle in turn (cell order) initiates a collision with probability ``p = dt/tau_c``
 and picks its partner among the other particles within ``r_B`` (minimum image on periodic axes)
-with probability proportional to ``|g|``; serial (partners cross chunk borders).
+with probability proportional to ``|g|``; serial (partners cross chunk borders).  Its rate is
+``1/tau_c`` per particle whatever the local density, so it has no cell volume: a cell crossed by
+the moving wall needs no correction (the disk of radius r_B may reach below the wall, where no
+particle is, which only thins the candidates).
 
 Both apply the corrected collision rule (docs/physics.md#collision-rule): with ``q = (g.s) s`` (s drawn with weight
 ``Theta(s.g)(s.g)``, dsmc_check.kernels.impact_vector),
@@ -86,7 +92,7 @@ def _dist_u(v, p, u):
 
 @njit(**PARALLEL_OPTIONS)
 def collide_hard_sphere(v, sp, start, kmat, vcell, alpha, masses, dt, key, nchunk,
-                        e_coll, w4_coll, n_coll, n_cand, pid, last, no_repeat):
+                        e_coll, w4_coll, n_coll, n_cand, pid, last, no_repeat, vol=None):
     """Hard-sphere collisions in every cell over ``dt`` (module docstring).
 
     ``pid`` (N,) particle ids, ``last`` (N,) id of each particle's last partner (-1: none),
@@ -95,7 +101,8 @@ def collide_hard_sphere(v, sp, start, kmat, vcell, alpha, masses, dt, key, nchun
     the first member drawn among the other particles of the cell (Bird's no-repeat rule, which
     keeps the number of candidates; in cells of 2 the candidate is dropped).
 
-    ``kmat`` (S, S) = ``sigma_ij^(d-1) B_1 w`` (divided by the cell volume ``vcell`` here);
+    ``kmat`` (S, S) = ``sigma_ij^(d-1) B_1 w``, divided here by the cell volume: ``vcell`` for
+    every cell, or ``vol[c]`` (ncell,) when given (the accessible volume of each cell);
     accumulators per chunk: ``e_coll`` (nchunk, S) energy change, ``w4_coll`` (nchunk, S) change
     of sum |v|^4, ``n_coll`` (nchunk, S, S) accepted collisions per species pair (i <= j),
     ``n_cand`` (nchunk,) candidates."""
@@ -105,7 +112,6 @@ def collide_hard_sphere(v, sp, start, kmat, vcell, alpha, masses, dt, key, nchun
     for i in range(kmat.shape[0]):
         for j in range(kmat.shape[1]):
             kmax = max(kmax, kmat[i, j])
-    kc = kmax / vcell
     per = (ncell + nchunk - 1) // nchunk
     for ch in prange(nchunk):
         s0, s1, s2, s3 = block_state(key, ch)
@@ -131,6 +137,10 @@ def collide_hard_sphere(v, sp, start, kmat, vcell, alpha, masses, dt, key, nchun
             bound = r1 + r2
             if bound <= 0.0:
                 continue
+            if vol is None:
+                kc = kmax / vcell
+            else:
+                kc = kmax / vol[cell]
             npair = 0.5 * n * (n - 1)
             rate = npair * kc * bound
             tt = 0.0

@@ -56,6 +56,11 @@ Particles and weights: the simulated particles stand each for ``weight`` real pa
 (``weight = n V / N_sim``, n the kinetic number density of the scene, V the box volume; all
 species share one weight), so collision rates per simulated pair are
 ``sigma_ij^(d-1) B_1 |g| weight / V_cell`` and the accuracy is set by the simulated number.
+``V_cell`` is the part of the cell the particles can reach at the collision step's time (the
+middle of the step): the full cell, except for cells crossed by the harmonic wall
+``Y_w(t) = A (1 + sin(omega t))``, whose part above the wall (never below
+cells.MIN_ACCESSIBLE_FRACTION of the cell) is recomputed every step (cells.accessible_volumes);
+otherwise collisions next to the moving wall would be under-counted by the covered fraction.
 
 Reproducibility: the driver draws one uint64 key per engine call from
 ``numpy.random.SeedSequence(seed)``; every kernel derives its per-block/per-chunk states from it
@@ -98,6 +103,16 @@ def mode_params(scene, mode: str) -> np.ndarray:
     raise ValueError(f"mode = {mode!r}: unknown boundary mode; allowed: 'periodic', 'walls'")
 
 
+def _moving_wall(mode, wp):
+    """``(A, omega)`` of a harmonic bottom wall of ``mode``'s parameters ``wp``, else None."""
+    if mode != "walls":
+        return None
+    from .walls import BOTTOM_HARMONIC, WP_AMP, WP_KIND, WP_OMEGA
+    if int(wp[WP_KIND]) != BOTTOM_HARMONIC or not wp[WP_AMP] > 0:
+        return None
+    return float(wp[WP_AMP]), float(wp[WP_OMEGA])
+
+
 class Engine:
     """State and work buffers of one spatial DSMC run (plain arrays; the driver builds it).
 
@@ -134,6 +149,12 @@ class Engine:
         self.mode = mode
         self.wp = np.zeros(1) if wp is None else np.asarray(wp, dtype=np.float64)
         self._stream = select_stream(mode)
+        self.vol = None                                  # per-cell volumes (None: vcell)
+        self._wall = _moving_wall(mode, self.wp) if rule == "hard_sphere" else None
+        if self._wall is not None:
+            self.vol = np.full(self.ncell, self.vcell)
+            self._row_edges = np.linspace(0.0, self.box[-1], int(self.nc[-1]) + 1)
+            self._base = float(np.prod(self.box[:-1] / self.nc[:-1]))
         self.rule = rule
         ns = self.masses.size
         self.nchunk = int(nchunk) if rule == "hard_sphere" else 1
@@ -203,15 +224,26 @@ class Engine:
     def _collide(self, key):
         from . import collide as C
         if self.rule == "hard_sphere":
+            self.update_volumes()
             C.collide_hard_sphere(self.v, self.sp, self.start, self.kmat, self.vcell, self.alpha,
                                   self.masses, self.dt, np.uint64(key), self.nchunk, self.e_coll,
                                   self.w4_coll, self.n_coll, self.n_cand, self.pid, self.last,
-                                  self.no_repeat)
+                                  self.no_repeat, self.vol)
         else:
             C.collide_fixed_rate(self.x, self.v, self.sp, self.start, self.nc, self.box,
                                  self.periodic, self.reach, self.radius, self.prob, self.alpha,
                                  self.masses, np.uint64(key), self.e_coll, self.w4_coll,
                                  self.n_coll, self.n_init, self.n_lonely, self.buf_i, self.buf_w)
+
+    def update_volumes(self):
+        """The accessible cell volumes ``vol`` at the current time ``t`` (the harmonic wall's
+        height ``Y_w(t)``; nothing to do without a moving wall)."""
+        if self._wall is None:
+            return
+        from .cells import accessible_volumes
+        from .walls import wall_position
+        y_w, _ = wall_position(self.t, self._wall[0], self._wall[1])
+        accessible_volumes(self._row_edges, self._base, y_w, self.vol)
 
     def advance(self, n_steps: int, keys) -> None:
         """``n_steps`` Strang steps ``F(dt/2) C(dt) F(dt/2)`` with the inner half flights fused;

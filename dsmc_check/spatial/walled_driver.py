@@ -19,9 +19,10 @@ centre-of-mass heights (at least 8 batches; ``batches_adequate`` is False when t
 shorter batches), whose spread gives the batch-means errors.  For
 the harmonic wall the snapshot also goes to one of ``phases`` bins of ``omega t mod 2 pi``.
 
-Known limit of the model near the moving wall: a cell that contains the wall at some instant
-has a smaller accessible area than the engine's uniform cell area, so collisions there are
-under-counted by up to that fraction (cells of height 0.25 and A = 1: the lowest 8 rows).
+Cells crossed by the moving wall: the hard_sphere rule's rate per pair uses the cell's part
+above the wall at the collision step's time (engine.py, cells.accessible_volumes; never below
+cells.MIN_ACCESSIBLE_FRACTION of the cell), so collisions next to the wall are not under-counted;
+the fixed_rate rule has a rate per particle and no cell volume.
 
 ``run_walled`` is longer than 80 lines because its loop carries the block accumulators of every
 profile and energy account between engine steps; splitting it through a state object is the next
