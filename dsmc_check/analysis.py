@@ -193,7 +193,7 @@ def _replica_check(system, recs, parts, est, err):
     """Per-replica estimates of T_i (and T_1/T_2) against the combined value: ``chi^2`` per
     degree of freedom of their scatter with their own errors; the factor applied to the
     combined errors where the scatter is larger than they say (p < 0.01)."""
-    from scipy.stats import chi2
+    from scipy.special import chdtrc  # chi^2 survival function (scipy.stats costs ~0.9 s)
 
     names = ["temperature"] + (["temperature_ratio"] if system.counts.size > 1 else [])
     vals, errs = [], []
@@ -207,7 +207,7 @@ def _replica_check(system, recs, parts, est, err):
     c = np.concatenate([np.ravel(est[n]) for n in names])
     dof = (len(recs) - 1) * c.size
     x2 = float(np.sum(((vals - c) / errs) ** 2))
-    factor = math.sqrt(x2 / dof) if chi2.sf(x2, dof) < 0.01 else 1.0
+    factor = math.sqrt(x2 / dof) if chdtrc(dof, x2) < 0.01 else 1.0
     return x2 / dof, max(1.0, factor), vals
 
 

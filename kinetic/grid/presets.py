@@ -50,15 +50,16 @@ class Preset:
 #: Error-model factors (kinetic.methods.grid_budget.combine) and residual limits per preset,
 #: calibrated by tests/benchmarks/error_calibration.py (coverage >= 95 % against a refined
 #: reference on a suite of scenes; docs/numerics.md#error-model): grid_safety 3 is Roache's
-#: two-grid factor, except draft, whose grids 16 and 24 are too close for the asymptotic range
-#: (one scene's error 1.3x the grid change: 6); quadrature_safety 2 holds when refining at least
+#: two-grid factor, except quick and draft, whose grid pairs (12, 16) and (16, 24) are too coarse
+#: and too close for the asymptotic range (draft: one scene's error 1.3x the grid change; quick:
+#: 92 % held-out coverage with 3, 97.8 % on a fresh held-out design with 6): 6; quadrature_safety 2 holds when refining at least
 #: halves the quadrature error; the identity residual enters at face value (weight 1); quick's
 #: quadrature part, not measured, is taken as half its grid part.  The residual limit is the
 #: identity residual the preset's accuracy allows (the residuals run ~3-10x the values' errors).
 PRESETS = {
     "quick": Preset(points=(12, 16), resolution=Resolution(4, 7.0, 8, 4, 6), tol=1e-8,
                     sizing_points=0, quadrature_check=False, residual_limit=1e-2,
-                    grid_safety=3.0, quadrature_safety=2.0, residual_weight=1.0,
+                    grid_safety=6.0, quadrature_safety=2.0, residual_weight=1.0,
                     unchecked_quadrature=0.5),
     "draft": Preset(points=(16, 24), resolution=Resolution(4, 7.0, 12, 4, 6), tol=1e-9,
                     sizing_points=16, residual_limit=1e-2,

@@ -3,7 +3,7 @@
     NUMBA_CACHE_DIR=/tmp/nbcache python tests/benchmarks/bench_dsmc_replicas.py \
         [--scene paper_default] [--particles 50000] [--time-mft 2000] [--repeats 3]
 
-For R = 1 and R = 2 replicas (processes), ``repeats`` runs of the same length with different
+For R = 1 and R = 2 replicas (threads), ``repeats`` runs of the same length with different
 seeds: median wall time, rms reported standard error of T_1/T_2, per-core throughput.  The time
 to reach the error bar ``eps`` scales as ``wall * (stderr / eps)^2``; the speed-up of R = 2 is
 
@@ -11,8 +11,7 @@ to reach the error bar ``eps`` scales as ``wall * (stderr / eps)^2``; the speed-
 
 (printed with the measured errors, and with the ideal ``stderr_1^2 / stderr_2^2 = 2`` of twice
 the samples, which is less noisy).  The goal of issue 17 is a speed-up of at least 1.8 on
-2 cores; the wall time of R = 2 includes starting the worker processes (imports, cached
-kernels: seconds), so short runs do not reach it.
+2 cores; the wall times include the analysis and the dataset build (serial).
 """
 from __future__ import annotations
 
@@ -29,12 +28,10 @@ def measure(scene, particles, t, replicas, seeds):
 
     walls, errs, rates, cpu = [], [], [], []
     for s in seeds:
-        c0 = time.process_time()
         w0 = time.perf_counter()
         ds = H.run(scene, particles=particles, time=t, seed=s, progress=False,
                    replicas=replicas)
         walls.append(time.perf_counter() - w0)
-        cpu.append(time.process_time() - c0)
         errs.append(float(ds["temperature_ratio_stderr"]))
         rc = json.loads(ds.attrs["cpu_seconds_per_replica"])
         rates.append(float(ds.attrs["collisions"]) / sum(rc))
@@ -56,7 +53,8 @@ def main():
 
     scene = load_scene(a.scene)
     t = a.time_mft * scene.mean_free_time()
-    H.run(scene, particles=500, time=2 * scene.mean_free_time(), progress=False)  # warm
+    for r in (1, 2):  # warm the kernels and the imports of both paths
+        H.run(scene, particles=500, time=2 * scene.mean_free_time(), progress=False, replicas=r)
     print(f"scene {a.scene}, {a.particles} particles per replica, time {t:.4g} "
           f"({a.time_mft:g} tau_c), {a.repeats} seeds each; cores {cpu_count()}, "
           f"load average {os.getloadavg()[0]:.1f}")
@@ -69,8 +67,8 @@ def main():
               f"throughput per CPU second {rate:.3g} collisions/s")
     (w1, e1, *_), (w2, e2, *_) = res[1], res[2]
     c1, c2 = res[1][4], res[2][4]
-    print(f"CPU-bound estimate (idle cores: wall = CPU time of the slowest replica, start-up "
-          f"{w2 - c2:.1f} s of this run left out): speed-up {2 * c1 / c2:.2f}")
+    print(f"CPU-bound estimate (wall = CPU time of the slowest replica): speed-up "
+          f"{2 * c1 / c2:.2f}")
     print(f"time to the error bar of one replica: R=1 {w1:.2f} s, R=2 {w2 * (e2 / e1) ** 2:.2f} s"
           f" (measured errors) -> speed-up {w1 * e1 ** 2 / (w2 * e2 ** 2):.2f}; with the ideal "
           f"error ratio (twice the samples) {2 * w1 / w2:.2f}; error ratio e1/e2 = {e1 / e2:.2f} "

@@ -171,9 +171,10 @@ def record_of(ds) -> dict:
     return rec
 
 
-def run_scene(name, factory, timeout, full_reference=False) -> dict:
-    """All presets and the reference on one scene (in 3-D the fine preset stands in for the
-    reference unless ``full_reference``)."""
+def run_scene(name, factory, timeout, full_reference=False, presets=PRESET_NAMES,
+              reference="refined") -> dict:
+    """The presets and the reference on one scene (in 3-D, or with ``reference = "fine"``, the
+    fine preset stands in for the reference unless ``full_reference``)."""
     from kinetic.methods.grid import solve
 
     out = {"scene": name, "presets": {}}
@@ -182,12 +183,14 @@ def run_scene(name, factory, timeout, full_reference=False) -> dict:
     old = signal.signal(signal.SIGALRM, _alarm)
     try:
         for P in PRESET_NAMES:
+            if P not in presets and P != "fine":
+                continue
             kw = {"quadrature_check": True} if P == "quick" else {}
             signal.alarm(int(timeout))
             ds = solve(scene, preset=P, **kw)
             signal.alarm(0)
             out["presets"][P] = record_of(ds)
-        if scene.dimension == 3 and not full_reference:
+        if (scene.dimension == 3 or reference == "fine") and not full_reference:
             out["reference"] = out["presets"]["fine"]
             out["reference_kind"] = "fine preset"
         else:
@@ -239,7 +242,8 @@ def table_rows(results: list, model) -> dict:
     for P in PRESET_NAMES:
         per = {k: ([], []) for k in QUANTITIES}
         for r in results:
-            if "skipped" in r or (P == "fine" and r.get("reference_kind") == "fine preset"):
+            if ("skipped" in r or P not in r["presets"]
+                    or (P == "fine" and r.get("reference_kind") == "fine preset")):
                 continue
             rec, ref = r["presets"][P], r["reference"]
             bars = model(rec, P)
@@ -332,6 +336,14 @@ def main(argv=None):
     ap.add_argument("--full-reference", action="store_true",
                     help="the refined reference in 3-D too (minutes per scene)")
     ap.add_argument("--list", action="store_true", help="print the suite and stop")
+    ap.add_argument("--presets", default=",".join(PRESET_NAMES),
+                    help="comma-separated presets to solve (fine is always solved)")
+    ap.add_argument("--reference", choices=("refined", "fine"), default="refined",
+                    help="the reference: refined fine grids (default) or the fine preset "
+                         "(enough for quick and draft, whose errors are 10-100x larger)")
+    ap.add_argument("--exclude-from", default=None,
+                    help="a folder of earlier scene checkpoints whose scenes are left out "
+                         "(a fresh held-out set)")
     args = ap.parse_args(argv)
     os.environ.setdefault("NUMBA_CACHE_DIR", "/tmp/nbcache")
     todo = suite(args.seed)
@@ -343,6 +355,9 @@ def main(argv=None):
     if args.only:
         want = set(args.only.split(","))
         todo = [t for t in todo if t[0] in want]
+    if args.exclude_from:
+        seen = {f[:-5] for f in os.listdir(os.path.join(args.exclude_from, "scenes"))}
+        todo = [t for t in todo if t[0] not in seen]
     if args.limit:
         todo = todo[:args.limit]
     sdir = os.path.join(args.out, "scenes")
@@ -353,7 +368,8 @@ def main(argv=None):
             if os.path.exists(path):
                 continue
             t0 = time.perf_counter()
-            r = run_scene(name, factory, args.timeout, args.full_reference)
+            r = run_scene(name, factory, args.timeout, args.full_reference,
+                          tuple(args.presets.split(",")), args.reference)
             r["wall_total"] = time.perf_counter() - t0
             with open(path + ".tmp", "w") as fh:
                 json.dump(r, fh)
