@@ -10,6 +10,14 @@ each block counts its particles per cell (``counts[b, c]``), the offsets
 ``start[c] + sum_{b' < b} counts[b', c]`` give every block its own slots in every cell, and each
 block scatters its particles into them in their order.  The result is the unique stable order
 (by cell, then by the previous position), so it does not depend on ``B`` or the thread count.
+
+Adapted height rows (the walled box's dense floor layer, docs/spatial.md#the-dense-bottom-layer):
+the last axis (height) may instead be cut into rows of unequal heights whose edges lie on a fine
+uniform grid of ``n_f`` sub-rows; an integer table ``row[f]`` maps sub-row
+``f = floor(y n_f / L_y)`` to its row, so that finding a cell stays O(1)
+(:func:`cell_of_rows`).  :func:`equal_count_rows` places the edges so that every row holds about
+the same number of particles: in 2-D the rows then scale like the local mean free path
+``lambda ~ 1/n``, thin in the dense layer and tall in the dilute gas above.
 """
 from __future__ import annotations
 
@@ -18,8 +26,8 @@ from numba import njit, prange
 
 from .rng import JIT_OPTIONS, PARALLEL_OPTIONS
 
-__all__ = ["cell_of", "sort_particles", "block_count", "accessible_volumes",
-           "MIN_ACCESSIBLE_FRACTION"]
+__all__ = ["cell_of", "cell_of_rows", "sort_particles", "block_count", "accessible_volumes",
+           "equal_count_rows", "MIN_ACCESSIBLE_FRACTION"]
 
 #: smallest accessible part of a cell crossed by the moving wall, as a fraction of the cell
 #: (a particle resting on the wall in a cell that the wall covers almost entirely must not
@@ -42,6 +50,43 @@ def cell_of(xp, box, nc):
         idx += mul * ik
         mul *= nc[k]
     return idx
+
+
+@njit(**JIT_OPTIONS)
+def cell_of_rows(xp, box, nc, table):
+    """Flat cell index of ``xp`` (d,) with uniform cells on the first d-1 axes and the height
+    row ``table[floor(y n_f / L_y)]`` (``table`` (n_f,) int64, rows 0..nc[d-1]-1)."""
+    d = xp.shape[0]
+    idx = 0
+    mul = 1
+    for k in range(d - 1):
+        ik = int(xp[k] * nc[k] / box[k])
+        if ik >= nc[k]:
+            ik = nc[k] - 1
+        elif ik < 0:
+            ik = 0
+        idx += mul * ik
+        mul *= nc[k]
+    nf = table.shape[0]
+    f = int(xp[d - 1] * nf / box[d - 1])
+    if f >= nf:
+        f = nf - 1
+    elif f < 0:
+        f = 0
+    return idx + mul * table[f]
+
+
+@njit(**PARALLEL_OPTIONS)
+def _count_blocks_rows(x, box, nc, table, cid, counts):
+    """:func:`_count_blocks` with adapted height rows (:func:`cell_of_rows`)."""
+    nb = counts.shape[0]
+    n = x.shape[0]
+    for b in prange(nb):
+        counts[b, :] = 0
+        for p in range(b * n // nb, (b + 1) * n // nb):
+            c = cell_of_rows(x[p], box, nc, table)
+            cid[p] = c
+            counts[b, c] += 1
 
 
 @njit(**PARALLEL_OPTIONS)
@@ -89,11 +134,16 @@ def _scatter(cid, slots, x, v, sp, pid, last, x2, v2, sp2, pid2, last2):
             last2[q] = last[p]
 
 
-def sort_particles(x, v, sp, pid, last, box, nc, cid, start, counts, x2, v2, sp2, pid2, last2):
+def sort_particles(x, v, sp, pid, last, box, nc, cid, start, counts, x2, v2, sp2, pid2, last2,
+                   table=None):
     """Sort by cell: fills ``start`` (ncell + 1,) and writes the reordered arrays into
     ``x2, v2, sp2, pid2, last2`` (the caller swaps the buffers).  ``cid`` (N,) and ``counts``
-    (B, ncell) are work arrays; B, the number of blocks, is free (the result is the same)."""
-    _count_blocks(x, box, nc, cid, counts)
+    (B, ncell) are work arrays; B, the number of blocks, is free (the result is the same).
+    ``table``: the sub-row -> row table of adapted height rows (None: uniform cells)."""
+    if table is None:
+        _count_blocks(x, box, nc, cid, counts)
+    else:
+        _count_blocks_rows(x, box, nc, table, cid, counts)
     _offsets(counts, start)
     _scatter(cid, counts, x, v, sp, pid, last, x2, v2, sp2, pid2, last2)
 
@@ -120,3 +170,29 @@ def accessible_volumes(row_edges, base, y_floor, vol):
         h = max(h, MIN_ACCESSIBLE_FRACTION * (hi - lo))
         for c in range(r * nlow, (r + 1) * nlow):
             vol[c] = base * h
+
+
+def equal_count_rows(y, height: float, n_rows: int, n_fine: int):
+    """Height rows holding about equal numbers of the heights ``y``, edges on the fine grid.
+
+    Returns ``(table, edges)``: ``table`` (n_fine,) int64 maps sub-row ``f`` (``[f, f+1) L_y /
+    n_fine``) to its row; ``edges`` (n_rows + 1,) the row edges, ``edges[0] = 0``,
+    ``edges[-1] = height``.  The upper edge of row ``r`` is the first sub-row edge below which
+    at least ``(r + 1) N / n_rows`` heights lie; every row keeps at least one sub-row (so rows
+    are never thinner than ``height / n_fine``)."""
+    n_rows, n_fine = int(n_rows), int(n_fine)
+    if n_rows < 1 or n_fine < n_rows:
+        raise ValueError(f"n_rows = {n_rows}, n_fine = {n_fine}: need 1 <= n_rows <= n_fine")
+    f = np.clip((np.asarray(y, dtype=np.float64) * n_fine / height).astype(np.int64), 0,
+                n_fine - 1)
+    cum = np.cumsum(np.bincount(f, minlength=n_fine))
+    b = np.searchsorted(cum, cum[-1] * np.arange(1, n_rows) / n_rows, side="left") + 1
+    b = np.concatenate([[0], b, [n_fine]]).astype(np.int64)
+    for r in range(1, n_rows):                       # at least one sub-row per row
+        b[r] = max(b[r], b[r - 1] + 1)
+    for r in range(n_rows - 1, 0, -1):
+        b[r] = min(b[r], b[r + 1] - 1)
+    table = np.repeat(np.arange(n_rows, dtype=np.int64), np.diff(b))
+    edges = b * (height / n_fine)
+    edges[-1] = height
+    return table, edges

@@ -125,11 +125,15 @@ class Engine:
     no_repeat: hard_sphere's no-immediate-repeat rule (collide.py).
     threads: numba threads for the kernels (default: 1 below :data:`PARALLEL_MIN_PARTICLES`
     particles, else numba's default); results do not depend on it.
+    fine_rows: None (uniform cells), or adapted height rows (hard_sphere only): ``cells[-1]``
+    rows with edges on a grid of ``fine_rows`` sub-rows, placed by :meth:`adapt_rows` so that
+    the rows hold about equal numbers of particles (cells.equal_count_rows; first placed from
+    the initial positions).
     """
 
     def __init__(self, x, v, sp, box, masses, alpha, spp, dt, cells, mode="periodic", wp=None,
                  rule="hard_sphere", kmat=None, tau_c=None, radius=None, periodic=None,
-                 nchunk=64, threads=None, no_repeat=True):
+                 nchunk=64, threads=None, no_repeat=True, fine_rows=None):
         self.x = np.ascontiguousarray(x, dtype=np.float64)
         self.v = np.ascontiguousarray(v, dtype=np.float64)
         self.sp = np.ascontiguousarray(sp, dtype=np.int64)
@@ -149,12 +153,8 @@ class Engine:
         self.mode = mode
         self.wp = np.zeros(1) if wp is None else np.asarray(wp, dtype=np.float64)
         self._stream = select_stream(mode)
-        self.vol = None                                  # per-cell volumes (None: vcell)
-        self._wall = _moving_wall(mode, self.wp) if rule == "hard_sphere" else None
-        if self._wall is not None:
-            self.vol = np.full(self.ncell, self.vcell)
-            self._row_edges = np.linspace(0.0, self.box[-1], int(self.nc[-1]) + 1)
-            self._base = float(np.prod(self.box[:-1] / self.nc[:-1]))
+        self.t = 0.0
+        self._cell_volumes(mode, rule, fine_rows)
         self.rule = rule
         ns = self.masses.size
         self.nchunk = int(nchunk) if rule == "hard_sphere" else 1
@@ -170,7 +170,6 @@ class Engine:
             self.buf_w = np.empty(n)
         else:
             raise ValueError(f"rule = {rule!r}: allowed 'hard_sphere', 'fixed_rate'")
-        self.t = 0.0
         if threads is None:
             threads = 1 if n < PARALLEL_MIN_PARTICLES else numba.config.NUMBA_NUM_THREADS
         self.threads = max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS))
@@ -193,6 +192,27 @@ class Engine:
         self._pid2 = np.empty_like(self.pid)
         self.sort()
 
+    def _cell_volumes(self, mode, rule, fine_rows):
+        """Cell geometry beyond uniform cells: the moving wall's accessible volumes and the
+        adapted height rows (class docstring); ``vol`` stays None for uniform full cells."""
+        self.vol = None                                  # per-cell volumes (None: vcell)
+        self._wall = _moving_wall(mode, self.wp) if rule == "hard_sphere" else None
+        self.row_table = None                            # adapted rows: sub-row -> row
+        self.row_edges = np.linspace(0.0, self.box[-1], int(self.nc[-1]) + 1)
+        self._base = float(np.prod(self.box[:-1] / self.nc[:-1]))
+        if self._wall is not None:
+            self.vol = np.full(self.ncell, self.vcell)
+        if fine_rows is not None:
+            if rule != "hard_sphere":
+                raise ValueError(f"fine_rows = {fine_rows!r}: adapted height rows need the "
+                                 "hard_sphere rule (fixed_rate searches uniform cells)")
+            if not int(fine_rows) >= int(self.nc[-1]):
+                raise ValueError(f"fine_rows = {fine_rows!r}: need at least as many sub-rows "
+                                 f"as rows ({int(self.nc[-1])})")
+            self.n_fine = int(fine_rows)
+            self.vol = np.empty(self.ncell)
+            self.adapt_rows()
+
     def reset_accumulators(self):
         for a in (self.acc, self.e_coll, self.w4_coll, self.n_coll, self.n_cand, self.n_init,
                   self.n_lonely):
@@ -206,7 +226,7 @@ class Engine:
         try:
             sort_particles(self.x, self.v, self.sp, self.pid, self.last, self.box, self.nc,
                            self.cid, self.start, self._counts, self._x2, self._v2, self._sp2,
-                           self._pid2, self._last2)
+                           self._pid2, self._last2, self.row_table)
         finally:
             numba.set_num_threads(before)
         self.x, self._x2 = self._x2, self.x
@@ -235,15 +255,27 @@ class Engine:
                                  self.masses, np.uint64(key), self.e_coll, self.w4_coll,
                                  self.n_coll, self.n_init, self.n_lonely, self.buf_i, self.buf_w)
 
-    def update_volumes(self):
-        """The accessible cell volumes ``vol`` at the current time ``t`` (the harmonic wall's
-        height ``Y_w(t)``; nothing to do without a moving wall)."""
-        if self._wall is None:
+    def adapt_rows(self):
+        """Place the adapted height rows (``fine_rows``) so that they hold about equal numbers
+        of the current particles (cells.equal_count_rows), and their volumes; the next step's
+        sort uses them."""
+        from .cells import equal_count_rows
+        self.row_table, self.row_edges = equal_count_rows(
+            self.x[:, -1], float(self.box[-1]), int(self.nc[-1]), self.n_fine)
+        self.update_volumes(force=True)
+
+    def update_volumes(self, force=False):
+        """The accessible cell volumes ``vol`` at the current time ``t``: rows above the
+        harmonic wall's height ``Y_w(t)`` (nothing to do without a moving wall or adapted
+        rows; ``force``: recompute after the rows changed)."""
+        if self._wall is None and not force:
             return
         from .cells import accessible_volumes
-        from .walls import wall_position
-        y_w, _ = wall_position(self.t, self._wall[0], self._wall[1])
-        accessible_volumes(self._row_edges, self._base, y_w, self.vol)
+        y_w = -1.0
+        if self._wall is not None:
+            from .walls import wall_position
+            y_w, _ = wall_position(self.t, self._wall[0], self._wall[1])
+        accessible_volumes(self.row_edges, self._base, y_w, self.vol)
 
     def advance(self, n_steps: int, keys) -> None:
         """``n_steps`` Strang steps ``F(dt/2) C(dt) F(dt/2)`` with the inner half flights fused;

@@ -11,7 +11,11 @@ factor ``weight`` (engine.py) and the paper's N only sets the physical density. 
 ``dt`` (Strang splitting of engine.py: half flights with exact parabolas and wall collisions of
 walls.py; collisions in uniform cells ``cells = (n_x, n_y)``, by the scene's rule: hard_sphere,
 or the paper's fixed_rate with ``collision_time`` tau_c and ``radius`` r_B, default
-``driver.DEFAULT_RADIUS_SPACINGS`` mean interparticle spacings, y not periodic).  One snapshot
+``driver.DEFAULT_RADIUS_SPACINGS`` mean interparticle spacings, y not periodic).  With
+``rows = "adapted"`` (hard_sphere only) the ``n_y`` height rows are re-placed at every snapshot
+(and every ``sample_every`` steps of the burn-in) so that they hold about equal numbers of
+particles (cells.equal_count_rows, on ``fine_rows`` sub-rows, default ``FINE_PER_ROW n_y``): thin
+rows resolve the dense floor layer, tall ones the dilute gas.  One snapshot
 every ``sample_every`` steps after ``burn_in``; the run is recorded in ``n_batches`` blocks of equal
 numbers of snapshots, each with its own profile sums and energy accounts; after the run the blocks
 are grouped into batches of at least ``BATCH_TAU`` = 10 integrated autocorrelation times of the
@@ -46,7 +50,11 @@ __all__ = ["DEFAULTS", "run", "run_walled", "walled_dataset", "initial_state"]
 DEFAULTS = dict(particles=4000, time=400.0, burn_in=100.0, dt=0.01, sample_every=10,
                 cells=None, cell_size=(1.0, 0.25), n_batches=64, bins=40, bin_ratio=8.0,
                 strips=(0.0, 0.5, 1.5, 4.0, 8.0, math.inf), phases=8, hist_max=12.0,
-                hist_bins=240, seed=1, nchunk=64, start_temperature=None)
+                hist_bins=240, seed=1, nchunk=64, start_temperature=None, rows="uniform",
+                fine_rows=None)
+
+#: sub-rows of the fine height lookup per adapted row (``rows = "adapted"``, fine_rows None)
+FINE_PER_ROW = 16
 
 
 def _settings(scene, overrides):
@@ -64,6 +72,8 @@ def _settings(scene, overrides):
             raise ValueError(f"{k} = {v!r}: unknown setting; allowed: {', '.join(DEFAULTS)}")
         if v is not None:
             st[k] = v
+    if st["rows"] not in ("uniform", "adapted"):
+        raise ValueError(f"rows = {st['rows']!r}: allowed 'uniform', 'adapted'")
     if not st["dt"] > 0:
         raise ValueError(f"dt = {st['dt']!r}: must be > 0")
     if int(st["particles"]) < 2 * scene.n_species:
@@ -145,9 +155,15 @@ def _build(scene, st):
                      cells, mode="walls", wp=wp, rule="fixed_rate", tau_c=tau, radius=radius,
                      periodic=periodic)
     else:
+        fine = None
+        if st["rows"] == "adapted":
+            fine = int(st["fine_rows"] or FINE_PER_ROW * int(cells[-1]))
         eng = Engine(x, v, sp, box, scene.masses, scene.restitution, spp, float(st["dt"]),
                      cells, mode="walls", wp=wp, rule="hard_sphere", kmat=kmat,
-                     nchunk=int(st["nchunk"]))
+                     nchunk=int(st["nchunk"]), fine_rows=fine)
+    if st["rows"] == "adapted" and eng.row_table is None:
+        raise ValueError(f"rows = 'adapted': needs collisions.rule = 'hard_sphere' (the "
+                         f"scene has {rule.rule!r})")
     return eng, wp, weight, n_sim, cells
 
 
@@ -186,10 +202,15 @@ def run_walled(scene, progress=False, **overrides) -> dict:
                       max((wp[W.WP_AMP] * wp[W.WP_OMEGA]) ** 2, 1e-6)) / scene.masses)
     keys = np.random.SeedSequence(int(st["seed"])).spawn(2)[1]
     t0 = _time.perf_counter()
-    kk = np.random.SeedSequence(keys.entropy, spawn_key=(0,)).generate_state(
-        2 * n_burn + 1, dtype=np.uint64) if n_burn else None
-    if n_burn:
-        eng.advance(n_burn, kk)
+    adapted = eng.row_table is not None
+    if n_burn and not adapted:
+        eng.advance(n_burn, np.random.SeedSequence(keys.entropy, spawn_key=(0,)).generate_state(
+            2 * n_burn + 1, dtype=np.uint64))
+    for c in range(0, n_burn if adapted else 0, every):   # adapted rows follow the transient
+        n = min(every, n_burn - c)
+        eng.advance(n, np.random.SeedSequence(keys.entropy, spawn_key=(0, c)).generate_state(
+            2 * n + 1, dtype=np.uint64))
+        eng.adapt_rows()
     eng.reset_accumulators()
     t_burn = _time.perf_counter() - t0
     tmp = np.zeros(ns)
@@ -210,6 +231,8 @@ def run_walled(scene, progress=False, **overrides) -> dict:
         com[s] = cm / n_sim
         snaps[b, ph] += 1
         outside += W.check_inside(eng.x, eng.t, box, wp, 0.0)
+        if adapted:
+            eng.adapt_rows()
         if (s + 1) % per_batch == 0:
             e_wall[b] = eng.acc[:, 1]
             n_wall[b] = eng.acc[:, 2]
@@ -236,7 +259,8 @@ def run_walled(scene, progress=False, **overrides) -> dict:
                                         scene.masses) for j in range(nph)]
     w, pdf, sigma = P.strip_pdfs(hists, float(st["hist_max"]))
     return dict(
-        settings=st, weight=weight, n_sim=n_sim, cells=cells, edges=edges, profiles=prof,
+        settings=st, weight=weight, n_sim=n_sim, cells=cells, row_edges=eng.row_edges.copy(),
+        edges=edges, profiles=prof,
         phase_profiles=phase_prof, strips=strips, pdf_w=w, pdf=pdf, pdf_sigma=sigma * vscale[
             :, None, None], hists=hists, com=com, snaps=snaps, batch_time=t_batch,
         tau_int=tau * every * dt, batches_adequate=adequate,
