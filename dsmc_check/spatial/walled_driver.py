@@ -57,6 +57,10 @@ DEFAULTS = dict(particles=4000, time=400.0, burn_in=100.0, dt=0.01, sample_every
 FINE_PER_ROW = 16
 
 
+#: relative tolerance (of the box height) of the containment count at snapshots
+OUTSIDE_TOL = 1e-10
+
+
 def _settings(scene, overrides):
     st = dict(DEFAULTS)
     ds = dict(scene.dsmc) if scene.dsmc else {}
@@ -230,7 +234,10 @@ def run_walled(scene, progress=False, **overrides) -> dict:
                      sums[b, ph], hists, cm)
         com[s] = cm / n_sim
         snaps[b, ph] += 1
-        outside += W.check_inside(eng.x, eng.t, box, wp, 0.0)
+        # tolerance: a particle that has just hit the moving wall sits on it, and the wall's
+        # height at the engine's clock differs from that at the particle's own clock by
+        # rounding (measured up to 8e-13); a real escape is far larger
+        outside += W.check_inside(eng.x, eng.t, box, wp, OUTSIDE_TOL * float(box[-1]))
         if adapted:
             eng.adapt_rows()
         if (s + 1) % per_batch == 0:

@@ -2,6 +2,7 @@
 cell size, the simulated particles per cell and the time step.
 
     NUMBA_CACHE_DIR=/tmp/nbcache python tests/benchmarks/spatial_resolution.py [--quick]
+    NUMBA_CACHE_DIR=/tmp/nbcache python tests/benchmarks/spatial_resolution.py --per-cell
 
 Scene: the paper's box parameters in a smaller box (L = 10, N_1 = N_2 = 50 real particles,
 density n = 1 and hard-disk mean free time tau_c = 0.16 at T_b, recipe 2, tau_b = 10,
@@ -9,6 +10,11 @@ m = 0.5 and 5, alpha = 0.2: the paper's strongest inelasticity, where an earlier
 implementation saw 15-50 % changes with the cell size).  Rows: cell size in mean free paths
 lambda at fixed simulated N (so particles per cell change too), particles per cell at cell =
 lambda, and dt at the default cell.  The defaults of dsmc_check.spatial.driver are marked.
+
+``--per-cell`` separates the two numbers that a cell-size row changes together: 8000 and 32000
+simulated particles, each with cells of 0.6, 2 and 6 lambda (time 150, seed 7), against the grid
+solver on the homogeneous twin (standard preset).  The bias follows the simulated particles per
+cell, not their total number: a finite-population (propagation of chaos) effect of the cells.
 """
 from __future__ import annotations
 
@@ -58,5 +64,37 @@ def main(quick=False):
         row(f"dt {f} tau_c", sc, n_ref, t_total)
 
 
+def per_cell():
+    import kinetic
+    from dsmc_check.spatial.driver import resolve
+    from spatial_common import homogeneous_twin
+
+    base = box_scene(0.2, 0.1, collision_time=0.16)
+    lam = resolve(base).mfp
+    g = kinetic.solve(homogeneous_twin(base), method="grid", preset="standard", progress=False)
+    t1, t2, a2 = (float(g.temperature[0]), float(g.temperature[1]), float(g.a2[0]))
+    print(f"grid (homogeneous twin, standard): T1 = {t1:.5f}, T2 = {t2:.5f}, a2 light = {a2:.4f}")
+    print("| N_sim | cell / lambda | per cell | T1 bias | T2 bias | T1/T2 bias | a2 light bias |")
+    print("|---|---|---|---|---|---|---|")
+    from dsmc_check.spatial import run
+    for n in (8000, 32000):
+        for c in (0.6, 2.0, 6.0):
+            if n == 32000 and c == 0.6:
+                continue
+            sc = box_scene(0.2, 0.1, collision_time=0.16, dsmc={"cell_size": c * lam})
+            ds = run(sc, particles=n, time=150.0, seed=7)
+            T, Te = ds.temperature.values, ds.temperature_stderr.values
+            r, re = float(ds.temperature_ratio), float(ds.temperature_ratio_stderr)
+            b, be = float(ds.a2[0]), float(ds.a2_stderr[0])
+            print(f"| {n} | {c:g} | {ds.attrs['particles_per_cell']:.1f} | "
+                  f"{100 * (T[0] / t1 - 1):+.2f} ± {100 * Te[0] / t1:.2f} % | "
+                  f"{100 * (T[1] / t2 - 1):+.2f} ± {100 * Te[1] / t2:.2f} % | "
+                  f"{100 * (r / (t1 / t2) - 1):+.2f} ± {100 * re / (t1 / t2):.2f} % | "
+                  f"{100 * (b / a2 - 1):+.1f} ± {100 * be / a2:.1f} % |", flush=True)
+
+
 if __name__ == "__main__":
-    main("--quick" in sys.argv)
+    if "--per-cell" in sys.argv:
+        per_cell()
+    else:
+        main("--quick" in sys.argv)
