@@ -17,12 +17,18 @@ def _wall(om):
 
 
 def test_builtin_omega_sweep_axis():
+    """The built-in sweep sets the wall's own key (space.bottom_wall.frequency); an axis over
+    whole wall tables takes the one key that changes as its coordinate."""
     sw = load_sweep("paper_wall_omega_sweep")
     assert sw.methods == ("dsmc",) and sw.axes[0].name == "omega"
     np.testing.assert_array_equal(_coord_values(sw.axes[0]), [2.0, 3.0, 4.0, 5.0, 6.0])
     for i, om in enumerate(_coord_values(sw.axes[0])):
         w = sw.point_scene(i).space.bottom_wall
         assert (w.kind, w.amplitude, w.frequency, w.restitution) == ("harmonic", 1.0, om, 0.9)
+    tables = sweep_from_dict({"scene": "paper_wall_harmonic_w2", "methods": ["dsmc"], "axes": [
+        {"path": "space.bottom_wall", "values": [_wall(2.0), _wall(5.0)]}]})
+    np.testing.assert_array_equal(_coord_values(tables.axes[0]), [2.0, 5.0])
+    assert tables.point_scene(1).space.bottom_wall.frequency == 5.0
     # tables differing in more than one key: the coordinate is the tables as text
     two = sweep_from_dict({"scene": "paper_wall_harmonic_w2", "methods": ["dsmc"], "axes": [
         {"path": "space.bottom_wall", "values": [_wall(2.0), {**_wall(3.0), "amplitude": 0.5}]}]})
@@ -62,3 +68,15 @@ def test_density_peak_batches():
     _, err_flat = P.density_peak_batches(y, flat)
     assert err_flat > 0.5
     assert np.isnan(P.density_peak_batches(y, batches[:1])[1])
+
+
+def test_wall_key_paths_are_checked():
+    from kinetic.errors import SceneError
+    from kinetic.scene import load_scene
+
+    sc = load_scene("paper_wall_harmonic_w2")
+    assert sc.with_fields({"space.bottom_wall.frequency": 4.5}).space.bottom_wall.frequency == 4.5
+    with pytest.raises(SceneError, match="space.bottom_wall.frequency"):
+        sc.with_fields({"space.bottom_wall.frequency": -1.0})
+    with pytest.raises(SceneError, match="unknown field path"):
+        sc.with_fields({"space.side_wall.frequency": 1.0})

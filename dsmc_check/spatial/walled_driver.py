@@ -56,7 +56,6 @@ DEFAULTS = dict(particles=4000, time=400.0, burn_in=100.0, dt=0.01, sample_every
 #: sub-rows of the fine height lookup per adapted row (``rows = "adapted"``, fine_rows None)
 FINE_PER_ROW = 16
 
-
 #: relative tolerance (of the box height) of the containment count at snapshots
 OUTSIDE_TOL = 1e-10
 

@@ -95,10 +95,21 @@ def set_path(d: dict, path: str, value, scene) -> None:
         d["name"] = value
         return
     parts = path.split(".")
+    if len(parts) == 3 and parts[0] == "space" and parts[1] in ("bottom_wall", "top_wall"):
+        # a wall's own key, e.g. space.bottom_wall.frequency (the scene checks the wall)
+        space = d.setdefault("space", {})
+        wall = dict(space.get(parts[1]) or {})
+        if value is None:
+            wall.pop(parts[2], None)
+        else:
+            wall[parts[2]] = value
+        space[parts[1]] = wall
+        return
     if len(parts) != 2 or parts[0] not in ("system", "collisions", "bath", "grid", "dsmc",
                                            "space", "initial"):
         raise SceneError(f"{path}: unknown field path; use e.g. collisions.restitution, bath.rate, "
-                         f"species[0].mass, system.collision_time, mass_ratio, tau_b")
+                         f"species[0].mass, system.collision_time, mass_ratio, tau_b, "
+                         f"space.bottom_wall.frequency")
     table, key = parts
     d.setdefault(table, {})
     if value is None:
