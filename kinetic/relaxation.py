@@ -28,10 +28,13 @@ diffusion (:class:`ScalingDrift`). T_i(t) = lambda^2 T_i[phi], zeta(t) = -2 d el
 law and the freely cooling state come out without the grid ever losing the gas.
 
 Integrator: scipy.integrate.BDF (variable order 1-5, adaptive, error-controlled) with the exact
-Jacobian, driven step by step. Output times are interpolated with its dense output. When a
-species' temperature leaves a factor ``regrid_factor`` of its grid's scale temperature, or its
-tail no longer reaches f/f(0) = ``tail_depth`` inside the grid, the state is moved to a new grid
-(log-f interpolation, renormalised: mass stays exact) and the integrator restarts there.
+Jacobian, driven step by step (kinetic.relax_loop). Output times are interpolated with its dense
+output. In the first collision times the filling nodes carry f instead of ln f
+(kinetic.relax_vars); a driven relaxation ends with its linearisation about the steady state
+once the remainder is below the tolerance (kinetic.relax_tail). When a species' temperature
+leaves a factor ``regrid_factor`` of its grid's scale temperature, or its tail no longer reaches
+f/f(0) = ``tail_depth`` inside the grid, the state is moved to a new grid (log-f interpolation,
+renormalised: mass stays exact) and the integrator restarts there.
 """
 from __future__ import annotations
 
@@ -50,7 +53,10 @@ __all__ = ["PRESETS", "KineticRate", "RelaxPreset", "ScalingDrift", "progress_pr
 
 @dataclass(frozen=True)
 class RelaxPreset:
-    """Grid points per species, quadrature, integrator tolerance (absolute, on ln f), regridding."""
+    """Grid points per species, quadrature, integrator tolerance (absolute, on ln f), regridding;
+    ``fill_time``: the filling phase's length in collision times 1 / min nu (kinetic.relax_vars);
+    ``tail_threshold``: max |d ln f/dt| / nu at which the linear tail is first tried
+    (kinetic.relax_tail; 0: never)."""
 
     points: int = 48
     resolution: Resolution = Resolution()

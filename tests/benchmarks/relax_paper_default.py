@@ -58,6 +58,7 @@ def main(preset="standard", t_end=120.0):
     print(f"relaxation ({preset}): {t_relax:.2f} s CPU to t = {t_end:g}; {stats['steps']} steps, "
           f"{stats['evals']} operator evaluations, {stats['jacs']} Jacobians, "
           f"{stats['regrids']} regrids, {stats['diag_evals']} output evaluations")
+    print(f"linear tail (kinetic.relax_tail): {stats.get('tail')}")
     print(f"steady state of the same grids: T = {T_ss}, relative change of the relaxation's "
           f"final T: {np.abs(ds.temperature.values / T_ss - 1).max():.1e}")
     print(f"within 1e-6 of it from t* = {t_star:.4g} on; wall time to t*: {wall_star:.2f} s "
