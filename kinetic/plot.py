@@ -50,8 +50,11 @@ def _mpl():
 
 
 def label(da, fallback: str = "") -> str:
-    """Axis label ``long_name [units]`` from a DataArray's CF attributes."""
-    name = da.attrs.get("long_name", fallback or getattr(da, "name", "") or "")
+    """Axis label ``long_name [units]`` from a DataArray's CF attributes (a long name's
+    parenthesised remarks are left out of the label when it is longer than 40 characters)."""
+    name = str(da.attrs.get("long_name", fallback or getattr(da, "name", "") or ""))
+    if len(name) > 40 and " (" in name:
+        name = name[:name.index(" (")]
     units = da.attrs.get("units", "")
     return f"{name} [{units}]" if units else str(name)
 
@@ -270,7 +273,7 @@ def _sweep_figure(ds, plt, var: str, x: str | None = None, hue: str | None = Non
         raise ValueError(f"--x {x!r}: not a sweep axis ({', '.join(names)})")
     others = [n for n in rest if n != hue]
     da = ds[var]
-    err = ds[f"{var}_stderr"] if f"{var}_stderr" in ds else None
+    err = next((ds[var + sfx] for sfx in ("_stderr", "_error", "_err") if var + sfx in ds), None)
     for n in others:   # further axes: first value
         da = da.isel({n: 0})
         err = err.isel({n: 0}) if err is not None else None
@@ -314,12 +317,21 @@ def _sweep_figure(ds, plt, var: str, x: str | None = None, hue: str | None = Non
         if ip is not None:
             ax.set_title(f"species {ds['species'].values[ip]}", fontsize=9)
         ax.grid(alpha=0.3, lw=0.4)
-        ax.legend(fontsize=7, ncol=1)
+        if ax.get_legend_handles_labels()[1]:
+            ax.legend(fontsize=7, ncol=1)
     sub = ", ".join(f"{n} = {ds[n].values[0]:g}" for n in others)
     fig.suptitle(f"sweep {ds.attrs.get('sweep_name', '')} ({ds.attrs.get('methods', '')}"
                  f"{'; ' + sub if sub else ''})", fontsize=9)
     fig.tight_layout()
     return fig
+
+
+def _sweep_defaults(ds) -> list:
+    """The variables a sweep file is drawn for by default: the temperature ratio (or the
+    temperatures of one species), a2, and the walled box's density-maximum height."""
+    first = "temperature_ratio" if "temperature_ratio" in ds else "temperature"
+    out = [v for v in (first, "a2", "density_max_height") if v in ds]
+    return out or [next(iter(ds.data_vars))]
 
 
 def plot_dataset(ds, stem, var: str | None = None, x: str | None = None,
@@ -331,9 +343,7 @@ def plot_dataset(ds, stem, var: str | None = None, x: str | None = None,
     method = ds.attrs.get("method", "")
     figs = []
     if method == "sweep" or "sweep_axes" in ds.attrs:
-        for v in ([var] if var else ["temperature_ratio"] + (["a2"] if "a2" in ds else [])):
-            if v == "temperature_ratio" and v not in ds:
-                v = "temperature"
+        for v in ([var] if var else _sweep_defaults(ds)):
             figs.append((v, _sweep_figure(ds, plt, v, x, hue)))
     elif "height" in ds.dims:
         from .plot_profiles import profile_figure, strip_figure

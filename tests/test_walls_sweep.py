@@ -3,6 +3,8 @@ over the bottom-wall table carries the frequency as its coordinate and the densi
 (with its batch-means error) per omega; profiles.density_peak_batches on known profiles."""
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -54,6 +56,11 @@ def test_tiny_omega_sweep_gives_density_max_height(tmp_path):
     assert np.all(np.isfinite(h.values)) and np.all(ds["density_max_height_err"].values > 0)
     one = run(sw.point_scene(1), particles=200, time=4.0, seed=point_seed(7, 1), progress=False)
     np.testing.assert_array_equal(h.values[1], one["density_max_height"].values)
+    # `kinetic plot` of such a sweep draws the density-maximum height against omega
+    pytest.importorskip("matplotlib")
+    from kinetic.plot import plot_dataset
+    paths = plot_dataset(ds, tmp_path / "om")
+    assert [Path(p).name for p in paths] == ["om_density_max_height.png"]
 
 
 def test_density_peak_batches():

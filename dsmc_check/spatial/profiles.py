@@ -164,8 +164,9 @@ def reduce_profiles(batch_sums, n_snap, edges, area_per_height, weight, masses):
         out[key] = tot[key]
         out[key + "_err"] = _sem(per[key])
     if masses.size >= 2:
-        out["ratio"] = tot["temperature"][0] / tot["temperature"][1]
-        out["ratio_err"] = _sem(per["temperature"][:, 0] / per["temperature"][:, 1])
+        with np.errstate(divide="ignore", invalid="ignore"):  # empty bins: NaN, no warning
+            out["ratio"] = tot["temperature"][0] / tot["temperature"][1]
+            out["ratio_err"] = _sem(per["temperature"][:, 0] / per["temperature"][:, 1])
     return out
 
 
