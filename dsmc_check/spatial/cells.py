@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from .rng import JIT_OPTIONS, PARALLEL_OPTIONS
+from .rng import JIT_INLINE, JIT_OPTIONS, PARALLEL_OPTIONS
 
 __all__ = ["cell_of", "cell_of_rows", "sort_particles", "block_count", "accessible_volumes",
            "equal_count_rows", "MIN_ACCESSIBLE_FRACTION"]
@@ -35,13 +35,13 @@ __all__ = ["cell_of", "cell_of_rows", "sort_particles", "block_count", "accessib
 MIN_ACCESSIBLE_FRACTION = 0.05
 
 
-@njit(**JIT_OPTIONS)
-def cell_of(xp, box, nc):
-    """Flat cell index of the position ``xp`` (d,)."""
-    d = xp.shape[0]
+@njit(**JIT_INLINE)
+def _uniform_index(xp, box, nc, axes):
+    """``(index, stride)``: the flat index of ``xp`` over its first ``axes`` axes (uniform
+    cells) and the stride of the next axis."""
     idx = 0
     mul = 1
-    for k in range(d):
+    for k in range(axes):
         ik = int(xp[k] * nc[k] / box[k])
         if ik >= nc[k]:
             ik = nc[k] - 1
@@ -49,7 +49,13 @@ def cell_of(xp, box, nc):
             ik = 0
         idx += mul * ik
         mul *= nc[k]
-    return idx
+    return idx, mul
+
+
+@njit(**JIT_OPTIONS)
+def cell_of(xp, box, nc):
+    """Flat cell index of the position ``xp`` (d,)."""
+    return _uniform_index(xp, box, nc, xp.shape[0])[0]
 
 
 @njit(**JIT_OPTIONS)
@@ -57,16 +63,7 @@ def cell_of_rows(xp, box, nc, table):
     """Flat cell index of ``xp`` (d,) with uniform cells on the first d-1 axes and the height
     row ``table[floor(y n_f / L_y)]`` (``table`` (n_f,) int64, rows 0..nc[d-1]-1)."""
     d = xp.shape[0]
-    idx = 0
-    mul = 1
-    for k in range(d - 1):
-        ik = int(xp[k] * nc[k] / box[k])
-        if ik >= nc[k]:
-            ik = nc[k] - 1
-        elif ik < 0:
-            ik = 0
-        idx += mul * ik
-        mul *= nc[k]
+    idx, mul = _uniform_index(xp, box, nc, d - 1)
     nf = table.shape[0]
     f = int(xp[d - 1] * nf / box[d - 1])
     if f >= nf:
