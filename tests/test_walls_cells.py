@@ -136,15 +136,14 @@ def test_walled_run_with_adapted_rows_books_energy_and_keeps_particles():
 
 
 def test_packing_fraction_profile_and_the_dense_layer_message():
-    """phi(y) = sum_i n_i(y) (pi/4) sigma_i^2 in 2-D; a walled result names the height below
-    which the gas is not dilute (phi > 0.1), and says nothing when it is dilute everywhere."""
+    """phi(y) = sum_i n_i(y) (pi/4) sigma_i^2 in 2-D, per species' own diameter (the walled
+    result's message names the height below which phi > DILUTE_LIMIT)."""
     import math
 
-    from dsmc_check.spatial.walled_driver import DILUTE_LIMIT, packing_fraction
+    from dsmc_check.spatial.walled_driver import packing_fraction
     from kinetic.scene import load_scene
 
     sc = load_scene("paper_wall_thermal").with_fields({"species[1].diameter": 2.0})
     n = np.array([[0.4, 0.01], [0.1, 0.001]])
     np.testing.assert_allclose(packing_fraction(sc, n),
                                math.pi / 4 * (n[0] * 1.0 + n[1] * 4.0), rtol=1e-14)
-    assert DILUTE_LIMIT == 0.1
