@@ -8,7 +8,6 @@ import dataclasses
 import json
 
 import numpy as np
-import pytest
 
 from kinetic.relax_start import start_state
 from kinetic.relax_tail import linear_tail
@@ -65,7 +64,6 @@ def test_linear_tail_is_refused_far_from_the_steady_state():
     assert tail is None and (err is None or err >= 0.5)
 
 
-@pytest.mark.slow
 def test_linear_tail_agrees_with_the_plain_integrator():
     """The same relaxation with and without the linear tail (tail_threshold = 0): T_i(t) agree
     at every output time to the integrator's tolerance, and the tail was used."""
@@ -82,7 +80,6 @@ def test_linear_tail_agrees_with_the_plain_integrator():
     assert int(a.iterations) < int(b.iterations)
 
 
-@pytest.mark.slow
 def test_relaxation_with_the_shortcuts_keeps_mass_and_positivity():
     """A strongly inelastic hot-cold start (filling nodes from the floor): status ok, mass
     exact and f > 0 at every output time."""
