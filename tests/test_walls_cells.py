@@ -140,7 +140,7 @@ def test_packing_fraction_profile_and_the_dense_layer_message():
     result's message names the height below which phi > DILUTE_LIMIT)."""
     import math
 
-    from dsmc_check.spatial.walled_driver import packing_fraction
+    from dsmc_check.spatial.profiles import packing_fraction
     from kinetic.scene import load_scene
 
     sc = load_scene("paper_wall_thermal").with_fields({"species[1].diameter": 2.0})

@@ -34,7 +34,8 @@ from numba import njit
 from ..kernels import JIT_OPTIONS
 
 __all__ = ["height_edges", "n_moments", "accumulate", "reduce_profiles", "strip_pdfs",
-           "density_peak", "density_peak_batches", "MIN_COUNT"]
+           "density_peak", "density_peak_batches", "MIN_COUNT", "packing_fraction",
+           "DILUTE_LIMIT"]
 
 #: fewest particles in a bin and batch for a temperature estimate
 MIN_COUNT = 4
@@ -243,3 +244,16 @@ def density_peak_batches(centres, batch_counts):
         return peak, math.nan
     per = np.array([density_peak(centres, c[b]) for b in range(nb)])
     return peak, float(np.nanstd(per, ddof=1) / math.sqrt(np.isfinite(per).sum()))
+
+
+#: packing fraction above which a walled result's message marks the layer as not dilute
+DILUTE_LIMIT = 0.1
+
+
+def packing_fraction(scene, density):
+    """``sum_i n_i(y) v_d sigma_i^d`` for number densities ``density`` (S, bins): the fraction
+    of area (2-D) or volume (3-D) covered by the disks or spheres (``v_d = pi/4``, ``pi/6``)."""
+    d = scene.dimension
+    vd = math.pi / 4.0 if d == 2 else math.pi / 6.0
+    sig = np.asarray([scene.sigma[i, i] for i in range(scene.n_species)], float)
+    return np.nansum(np.asarray(density, float) * (vd * sig ** d)[:, None], axis=0)

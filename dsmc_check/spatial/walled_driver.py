@@ -333,11 +333,11 @@ def walled_dataset(scene, res):
                   long_name="T_1(y) / T_2(y)")
         D.set_var(ds, "temperature_ratio_profile_err", ("height",), pr["ratio_err"],
                   long_name="T_1(y) / T_2(y) batch-means standard error")
-    phi = packing_fraction(scene, pr["density"])
+    phi = P.packing_fraction(scene, pr["density"])
     D.set_var(ds, "packing_fraction_profile", ("height",), phi,
               long_name="packing fraction sum_i n_i(y) v_d sigma_i^d (v_d: volume of the unit "
               "ball / 2^d); a dilute-gas DSMC is faithful where it is well below 0.1")
-    dense = pr["edges"][1:][phi > DILUTE_LIMIT]
+    dense = pr["edges"][1:][phi > P.DILUTE_LIMIT]
     com = res["com"]
     D.set_var(ds, "centre_of_mass_height", ("species",), com.mean(axis=0))
     nb = res["wall_power"].shape[0]
@@ -373,24 +373,12 @@ def walled_dataset(scene, res):
                       np.stack([p[key] for p in res["phase_profiles"]]),
                       long_name=f"{key} profile averaged at fixed wall phase")
     D.set_var(ds, "wall_time", (), res["wall_time"])
-    dilute = (f"; packing fraction above {DILUTE_LIMIT:g} (beyond the dilute gas a DSMC "
+    dilute = (f"; packing fraction above {P.DILUTE_LIMIT:g} (beyond the dilute gas a DSMC "
               f"describes) below y = {dense.max():.3g}" if dense.size else "")
     D.set_status(ds, D.STATUS_OK, f"{int(res['n_sim'].sum())} simulated particles, weight "
                  f"{res['weight']:.4g}, {res['steps']} steps, outside {res['outside']}{dilute}")
     return ds
 
-
-#: packing fraction above which the walled result's message marks the layer as not dilute
-DILUTE_LIMIT = 0.1
-
-
-def packing_fraction(scene, density):
-    """``sum_i n_i(y) v_d sigma_i^d`` for number densities ``density`` (S, bins): the fraction
-    of area (2-D) or volume (3-D) covered by the disks or spheres (``v_d = pi/4``, ``pi/6``)."""
-    d = scene.dimension
-    vd = math.pi / 4.0 if d == 2 else math.pi / 6.0
-    sig = np.asarray([scene.sigma[i, i] for i in range(scene.n_species)], float)
-    return np.nansum(np.asarray(density, float) * (vd * sig ** d)[:, None], axis=0)
 
 
 def run(scene, particles=None, time=None, seed=None, progress=None):
