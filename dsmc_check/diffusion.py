@@ -1,0 +1,289 @@
+"""Self-diffusion from the velocity autocorrelation of the homogeneous DSMC, and the Einstein ratio.
+
+Green-Kubo (docs/physics.md#anisotropy): in a force-free steady state with a friction bath,
+
+    D_i^self = (1/d) int_0^inf <v(0) . v(t)>_i dt,
+
+the average over the particles of species i and over time origins. A tagged particle's velocity
+decorrelates by the bath friction beta_i and by its collisions, so the integral is cut at a lag
+``max_lag`` of several ``1/(beta_i + collision rate)``; the VACF value there is reported
+(``tail``) so that the cut can be judged. Units: length^2 / time of the scene's reduced units.
+
+Sampling: the event-driven kernels of :mod:`dsmc_check.kernels` run between the points of a
+regular time grid of step ``lag_step``; at each point every particle is advanced to that time by
+the exact bath propagator (``kernels.synchronize``) and its velocity fed to a streaming
+estimator (no history is stored beyond ``max_lag``):
+
+    x_k = (dt / d) mean_{p in i} v_p(t_k) . sum_{l=0}^{L} w_l v_p(t_{k+l}),   D_i = mean_k x_k,
+
+trapezoidal weights w (``w_0 = w_L = 1/2``), ``L = max_lag / dt``; the window sum is carried
+from one origin to the next, so the cost per sample is O(N d). The error of D_i is the
+batch-means error of the series x_k (:mod:`dsmc_check.statistics`: integrated autocorrelation
+time, :func:`~dsmc_check.statistics.batch_plan`), the way the DSMC dataset's errors are made.
+The VACF curve itself is accumulated from origins every ``L/8`` samples (for plots and as a
+check of the integral). The same estimator on ``sqrt(N_i) U_i`` (U_i the species' mean velocity)
+gives the collective coefficient ``N_i/d int <U_i(0) . U_i(t)> dt``, the Green-Kubo partner of
+the mobility under a force on the whole species (``kinetic.anisotropic``'s mobility), which
+collisions within species i do not damp (they conserve its momentum).
+
+Einstein ratio ``E_i = mu_i T_i / D_i^self`` with the mobility of a *tracer* of species i (a
+particle pulled alone; :func:`tracer_scene` builds the scene whose low-concentration copies of
+the species carry the force): 1 in an elastic gas with a bath (fluctuation-dissipation).
+The regular driver (:mod:`dsmc_check.homogeneous`) is not touched: this module runs its own loop
+over the same kernels.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import kernels as K
+from . import statistics as st
+from .sampling import _GMAX_GROWTH, _gmax, _initial_state, initial_temperatures
+from .system import System, system_from_scene
+
+__all__ = ["VacfAccumulator", "simulate_vacf", "analyse", "run", "Diffusion", "einstein_ratio",
+           "tracer_scene", "MAX_BUFFER_BYTES"]
+
+#: largest history buffer ``(L + 1) x rows x d`` float64 allowed (bytes)
+MAX_BUFFER_BYTES = 4e8
+
+
+class VacfAccumulator:
+    """Streaming Green-Kubo estimator over groups of rows (species) of a velocity snapshot.
+
+    ``offsets`` (G+1,): rows ``offsets[g]:offsets[g+1]`` form group g; ``lags`` L; ``dt`` the
+    sample step; ``dim`` d. :meth:`add` takes the snapshot (rows, d) at the next grid time."""
+
+    def __init__(self, offsets, lags: int, dt: float, dim: int, curve_origins: int = 8):
+        self.offsets = np.asarray(offsets, dtype=np.int64)
+        self.L = int(lags)
+        self.dt = float(dt)
+        self.d = int(dim)
+        rows = int(self.offsets[-1])
+        self.ring = np.zeros((self.L + 1, rows, self.d))
+        self.window = np.zeros((rows, self.d))
+        self.sizes = np.diff(self.offsets).astype(np.float64)
+        self.stride = max(1, (self.L + 1) // curve_origins)
+        g = self.offsets.size - 1
+        self.curve = np.zeros((g, self.L + 1))
+        self.curve_count = np.zeros(self.L + 1)
+        self.x = []
+        self.j = 0
+
+    def _group_mean(self, per_row):
+        return np.add.reduceat(per_row, self.offsets[:-1]) / self.sizes
+
+    def add(self, v) -> None:
+        L, j = self.L, self.j
+        self.window += v
+        self.ring[j % (L + 1)] = v
+        # the VACF curve: origins k = j - l on the stride grid, 0 <= l <= L
+        k0 = max(0, j - L)
+        first = k0 + (-k0) % self.stride
+        for k in range(first, j + 1, self.stride):
+            lag = j - k
+            self.curve[:, lag] += self._group_mean(np.einsum("rd,rd->r",
+                                                             self.ring[k % (L + 1)], v))
+            self.curve_count[lag] += 1
+        if j >= L:
+            vk = self.ring[(j - L) % (L + 1)]
+            y = self.window - 0.5 * (vk + v)
+            self.x.append(self._group_mean(np.einsum("rd,rd->r", vk, y)) * self.dt / self.d)
+            self.window -= vk
+        self.j = j + 1
+
+    def series(self) -> np.ndarray:
+        """(origins, G) per-origin estimates x_k."""
+        return np.array(self.x).reshape(-1, self.offsets.size - 1)
+
+    def vacf(self) -> np.ndarray:
+        """(G, L+1) mean ``<v(0) . v(t_l)>`` per group (NaN where no origin reached the lag)."""
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return self.curve / self.curve_count[None, :]
+
+
+def _check(system: System, lag_step, max_lag, t_record, burn_in):
+    if system.general:
+        raise ValueError("diffusion: needs a force-free scene with an isotropic bath "
+                         "(forces or per-axis bath temperatures given); the Green-Kubo "
+                         "integral is taken in the force-free steady state")
+    if not np.all(system.beta > 0):
+        raise ValueError("diffusion: needs a bath with friction (recipe 1 or 2) for every "
+                         "species: without it there is no force-free steady state")
+    for name, v in (("lag_step", lag_step), ("max_lag", max_lag), ("time", t_record)):
+        if not (v > 0 and math.isfinite(v)):
+            raise ValueError(f"diffusion: {name} = {v}: must be a positive finite number")
+    if not (burn_in >= 0 and math.isfinite(burn_in)):
+        raise ValueError(f"diffusion: burn_in = {burn_in}: must be a non-negative finite number")
+    L = int(round(max_lag / lag_step))
+    if L < 2:
+        raise ValueError(f"diffusion: max_lag = {max_lag:g} is less than 2 lag steps "
+                         f"({lag_step:g})")
+    n = int(round(t_record / lag_step))
+    if n < 10 * L:
+        raise ValueError(f"diffusion: time = {t_record:g} gives {n} samples, fewer than 10 "
+                         f"windows of max_lag ({L} samples): need time >= {10 * max_lag:g}")
+    rows = system.n_total + system.counts.size
+    nbytes = (L + 1) * rows * system.dimension * 8.0
+    if nbytes > MAX_BUFFER_BYTES:
+        raise ValueError(f"diffusion: the history buffer needs {nbytes / 1e6:.0f} MB "
+                         f"(> {MAX_BUFFER_BYTES / 1e6:.0f} MB): use fewer particles or a "
+                         "larger lag_step")
+    return L, n
+
+
+def simulate_vacf(system: System, t_record: float, lag_step: float, max_lag: float, seed=0,
+                  t_init=None, burn_in: float = 0.0) -> dict:
+    """Run the particle system, discard ``burn_in``, then sample every ``lag_step`` for
+    ``t_record`` and feed the streaming estimator (rows: every particle, then ``sqrt(N_i) U_i``
+    per species). Returns a dict of raw records (:func:`analyse` makes the estimates)."""
+    L, n = _check(system, lag_step, max_lag, t_record, burn_in)
+    d, ns = system.dimension, system.counts.size
+    root = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
+    c0, c1 = root.spawn(2)
+    t_init = np.ones(ns) if t_init is None else np.asarray(t_init, dtype=np.float64)
+    state = _initial_state(system, t_init, np.random.Generator(np.random.SFC64(c0)))
+    rs = K.seed_state(c1)
+    ki, wi, fi = K.ziggurat_tables()
+    zeros_sd = np.zeros((ns, d))
+    npt = system.npairs.size
+    e_coll, w4, e_bath = np.zeros(ns), np.zeros(ns), np.zeros(ns)
+    n_coll = np.zeros(npt, dtype=np.int64)
+    n_cand, n_exceed, n_raise = (np.zeros(npt, dtype=np.int64) for _ in range(3))
+    gmax_seen = np.zeros(npt)
+    gmax = _gmax(system, t_init, None)
+    off = system.offsets
+    acc = VacfAccumulator(np.concatenate([off, off[-1] + 1 + np.arange(ns)]), L, lag_step, d)
+    sqn = np.sqrt(system.counts.astype(np.float64))
+    temps = np.zeros((n, ns))
+    n_burn = int(math.ceil(burn_in / lag_step))
+    t = 0.0
+    for k in range(n_burn + n):
+        t_next = (k + 1) * lag_step
+        K.event_loop(t, t_next, state, off, system.masses, system.beta, system.var,
+                     system.diff, zeros_sd, zeros_sd, False, system.pair_i, system.pair_j,
+                     system.npairs, system.kpair, system.alpha_p, gmax, gmax_seen, rs, ki, wi,
+                     fi, e_coll, w4, e_bath, n_coll, n_cand, n_exceed, n_raise, _GMAX_GROWTH)
+        t = t_next
+        K.synchronize(t, state, off, system.masses, system.beta, system.var, system.diff, rs,
+                      ki, wi, fi, e_bath)
+        v = state[:, :d]
+        u = np.add.reduceat(v, off[:-1], axis=0) / system.counts[:, None]
+        tk = system.masses * np.add.reduceat(np.einsum("rd,rd->r", v, v), off[:-1]) \
+            / (d * system.counts)
+        gmax = _gmax(system, tk, gmax_seen)
+        gmax_seen[:] = 0.0
+        if k >= n_burn:
+            temps[k - n_burn] = tk
+            acc.add(np.concatenate([v, sqn[:, None] * u]))
+    return dict(series=acc.series(), vacf=acc.vacf(), temperature=temps, lag_step=lag_step,
+                lags=L, dimension=d, n_species=ns, masses=system.masses.copy(),
+                n_collisions=n_coll, exceed=n_exceed)
+
+
+@dataclass(frozen=True)
+class Diffusion:
+    """Self-diffusion D_i^self, the collective coefficient, temperatures, their standard errors
+    (batch means), the VACF ``<v(0) . v(t)>`` per species on ``lag``, ``tail`` = VACF(max_lag) /
+    VACF(0), and the batch plans' messages (empty when adequate)."""
+
+    self_diffusion: np.ndarray
+    self_diffusion_stderr: np.ndarray
+    collective: np.ndarray
+    collective_stderr: np.ndarray
+    temperature: np.ndarray
+    temperature_stderr: np.ndarray
+    lag: np.ndarray
+    vacf: np.ndarray
+    collective_vacf: np.ndarray
+    tail: np.ndarray
+    messages: tuple = ()
+
+
+def _mean_and_error(series):
+    """Mean of each column and its batch-means standard error (statistics.batch_plan)."""
+    means, errs, msgs = [], [], []
+    for x in np.asarray(series).T:
+        tau = st.integrated_autocorrelation_time(x, bias_correct=True)
+        plan = st.batch_plan(x.size, tau)
+        b = st.batch_values(x, plan.length, plan.batches)
+        means.append(x.mean())
+        errs.append(np.std(b, ddof=1) / math.sqrt(plan.batches) * plan.inflation)
+        if plan.message:
+            msgs.append(plan.message)
+    return np.array(means), np.array(errs), msgs
+
+
+def analyse(raw: dict) -> Diffusion:
+    """Estimates and errors from the records of :func:`simulate_vacf`."""
+    ns = raw["n_species"]
+    x = raw["series"]
+    dm, de, m1 = _mean_and_error(x)
+    tm, te, m2 = _mean_and_error(raw["temperature"])
+    lag = np.arange(raw["lags"] + 1) * raw["lag_step"]
+    vacf = raw["vacf"]
+    tail = vacf[:ns, -1] / vacf[:ns, 0]
+    return Diffusion(dm[:ns], de[:ns], dm[ns:], de[ns:], tm, te, lag, vacf[:ns], vacf[ns:],
+                     tail, tuple(m1 + m2))
+
+
+def run(scene, particles: int = 2000, time: float = 1000.0, lag_step: float | None = None,
+        max_lag: float | None = None, burn_in: float | None = None, seed: int = 0) -> Diffusion:
+    """Self-diffusion of every species of a force-free ``scene`` (isotropic friction bath).
+
+    Defaults: ``lag_step`` = tau_c / 8 (tau_c the scene's mean free time), ``max_lag`` = 10 / (
+    beta_min + 1/tau_c x (smallest m_i / largest m_j ratio, at most 1)), ``burn_in`` = max_lag;
+    the start is the Maxwellian closure's temperatures (:func:`dsmc_check.sampling.initial_temperatures`)."""
+    if isinstance(scene, str) or hasattr(scene, "__fspath__"):
+        from kinetic.scene import load_scene
+        scene = load_scene(scene)
+    system = system_from_scene(scene, int(particles))
+    tau_c = scene.mean_free_time()
+    if lag_step is None:
+        lag_step = tau_c / 8.0
+    if max_lag is None:
+        m = system.masses
+        slow = float(np.min(system.beta)) + min(1.0, m.min() / m.max()) / tau_c
+        max_lag = 10.0 / slow
+    if burn_in is None:
+        burn_in = max_lag
+    raw = simulate_vacf(system, time, lag_step, max_lag, seed, initial_temperatures(scene),
+                        burn_in)
+    return analyse(raw)
+
+
+def einstein_ratio(mobility, mobility_err, temperature, temperature_err, diffusion,
+                   diffusion_err):
+    """``E = mu T / D`` and its error (relative errors combined in quadrature)."""
+    mu, t, dd = (np.asarray(a, dtype=np.float64) for a in (mobility, temperature, diffusion))
+    e = mu * t / dd
+    rel = np.sqrt((np.asarray(mobility_err) / mu) ** 2 + (np.asarray(temperature_err) / t) ** 2
+                  + (np.asarray(diffusion_err) / dd) ** 2)
+    return e, np.abs(e) * rel
+
+
+def tracer_scene(scene, force, concentration: float = 1e-3):
+    """``scene`` plus, for every species, a mechanically identical copy ("<name>_tracer") at
+    ``concentration`` x its density carrying the force ``force`` (a d-vector): its drift per
+    force is the mobility of a particle pulled alone (the Einstein relation's mobility), up to
+    O(concentration) from collisions among the copies."""
+    from kinetic.scene.model import Scene
+    if not (0.0 < concentration < 1.0):
+        raise ValueError(f"concentration = {concentration}: allowed 0 < concentration < 1")
+    d = scene.to_dict()
+    copies = []
+    for s in d["species"]:
+        c = dict(s)
+        c["name"] = f"{s['name']}_tracer"
+        c["density"] = s["density"] * concentration
+        c["force"] = [float(f) for f in force]
+        copies.append(c)
+    d["species"] = list(d["species"]) + copies
+    r = d.get("collisions", {}).get("restitution")
+    if isinstance(r, (list, tuple)):  # a matrix: the copies collide like their originals
+        rows = [list(row) + list(row) for row in r]
+        d["collisions"] = dict(d["collisions"], restitution=rows + rows)
+    return Scene.from_dict(d, f"{scene.name}_tracers")
