@@ -39,6 +39,7 @@ from .operators.cartesian_collision import CartesianCollisionOperator, Cartesian
 from .operators.cartesian_fp import CartesianFokkerPlanck
 from .methods.grid_budget import richardson
 from .scene import SceneError
+from .operators.cartesian_balance import balance_residuals  # noqa: F401
 from .solvers.newton_krylov import NKResult, Problem, newton_krylov  # noqa: F401
 
 
@@ -139,6 +140,9 @@ class CartesianPreset:
     sizing_points: int = 20
     c_max: float = 7.5
     quadrature_check: bool = True
+    coarse_points: int = 16       # two-level preconditioner's coarse grid (0: local only)
+    sizing_c_max: float = 5.0     # the sizing solve only places and scales the grids
+    sizing_tol: float = 1e-3
 
 
 PRESETS = {
@@ -172,55 +176,6 @@ def build(scene, drv: Driving, theta, drift, points, c_max, res, shift=0.5):
 
 
 # ---------------------------------------------------------------- steady solver
-def balance_residuals(scene, drv: Driving, grids, u):
-    """Exact per-axis moment identities of a steady state (docs/physics.md#exact-identities and docs/physics.md#anisotropy analogues):
-
-        momentum:  sum_j int m v_k J_ij + n_i (F_k - m beta <v_k>) = 0,
-        energy:    sum_j int v_k^2 J_ij + n_i (2 D_k - 2 beta <v_k^2> + 2 a_k <v_k>) = 0,
-
-    the collisional moments from an independent weak-form double sum over the nodes
-    (``kernels.cartesian.weak_moments_pair``), the rest from the same f's moments. Returns
-    (momentum residual, energy residual), each (S, 2); the energy residual relative to the
-    larger of the bath injection 2 n_i D_k and the collisional turnover (sum over pairs of
-    |moment|), the momentum residual relative to n_i beta_i <v_k^2>^(1/2) + |collisional|."""
-    from .kernels.cartesian import weak_moments_pair
-    from .physics import angular_b
-
-    S = scene.n_species
-    m = scene.masses
-    b3, b5 = angular_b(3, 2), angular_b(5, 2)
-    c4 = b3 - b5
-    a4 = b5 - c4
-    pts = []
-    for g, ui in zip(grids, u):
-        X, Y = g.mesh
-        pts.append((X.ravel().copy(), Y.ravel().copy(), (g.weight * np.exp(ui)).ravel()))
-    mom_res = np.zeros((S, 2))
-    en_res = np.zeros((S, 2))
-    for i in range(S):
-        coll = np.zeros(4)
-        gross = np.zeros(4)
-        for j in range(S):
-            alpha = scene.restitution[i, j]
-            kf = (1.0 + alpha) * m[j] / (m[i] + m[j])
-            out = np.zeros((pts[i][0].size, 4))
-            weak_moments_pair(*pts[i], *pts[j], kf, b3, a4, c4, out)
-            out *= scene.sigma[i, j]
-            coll += out.sum(0)
-            gross += np.abs(out).sum(0)
-        X, Y, Wf = pts[i]
-        n = Wf.sum()
-        v1 = np.array([Wf @ X, Wf @ Y]) / n
-        v2 = np.array([Wf @ (X * X), Wf @ (Y * Y)]) / n
-        bath_m = n * (drv.accel[i] - drv.friction[i] * v1)
-        bath_e = n * (2 * drv.diffusion[i] - 2 * drv.friction[i] * v2 + 2 * drv.accel[i] * v1)
-        ref_m = n * np.sqrt(v2) * drv.friction[i] + np.abs(coll[:2]) + 1e-300
-        ref_e = np.maximum(2.0 * n * drv.diffusion[i], gross[2:]) + 1e-300
-        mom_res[i] = (coll[:2] + bath_m) / ref_m
-        en_res[i] = (coll[2:] + bath_e) / ref_e
-    return mom_res, en_res
-
-
 # ---------------------------------------------------------------- pipeline
 @dataclass
 class Solution:
@@ -242,12 +197,20 @@ def _scalars(scene, sol: Solution) -> dict:
 
 
 def solve_on(scene, drv, theta, drift, points, c_max, res, u_start, tol, progress=None,
-             max_newton=30, shift=0.5) -> Solution:
+             max_newton=30, shift=0.5, coarse_points=None) -> Solution:
     """One steady solve on grids built from ``theta`` (S, 2) and ``drift`` (S, 2); ``u_start``
-    is a callable grid_list -> list of ln f (the start on the new grids)."""
+    is a callable grid_list -> list of ln f (the start on the new grids). ``coarse_points``:
+    the two-level preconditioner with the nonlocal Jacobian on that coarse grid
+    (``solvers.cartesian_two_level``; only when smaller than ``points``), else the local one."""
     grids, op, fps = build(scene, drv, theta, drift, points, c_max, res, shift=shift)
-    r = newton_krylov(Problem(scene, grids, op, fps), u_start(grids), tol=tol,
-                      max_newton=max_newton, progress=progress)
+    if coarse_points is not None and int(coarse_points) < int(points):
+        from .solvers.cartesian_two_level import TwoLevelProblem
+        coarse = build(scene, drv, theta, drift, int(coarse_points), c_max, res, shift=shift)
+        problem = TwoLevelProblem(scene, grids, op, fps, coarse=coarse)
+    else:
+        problem = Problem(scene, grids, op, fps)
+    r = newton_krylov(problem, u_start(grids), tol=tol, max_newton=max_newton,
+                      progress=progress)
     mom = [g.moments(ui, m) for g, ui, m in zip(grids, r.u, scene.masses)]
     return Solution(grids, r.u, r, mom)
 
@@ -359,8 +322,11 @@ def _solve(scene, preset, progress, axis_temperatures, forces, overrides):
 
     start = maxwellian_start(scene, theta, drift)
     if p.sizing_points > 0:
-        sol = solve_on(scene, drv, theta, drift, p.sizing_points, p.c_max, res, start,
-                       max(p.tol, 1e-7), prog("sizing"))
+        # the sizing solve sets only the grids' centres and scales (moments to ~1e-3): a
+        # narrower grid, the quick quadrature and a loose tolerance (24 instead of 77 calls)
+        sol = solve_on(scene, drv, theta, drift, p.sizing_points, p.sizing_c_max,
+                       PRESETS["quick"].resolution, start, max(p.tol, p.sizing_tol),
+                       prog("sizing"))
         calls += sol.result.operator_calls
         theta = np.array([m["temperature_axis"] for m in sol.moments])
         drift = np.array([m["drift"] for m in sol.moments])
@@ -369,7 +335,8 @@ def _solve(scene, preset, progress, axis_temperatures, forces, overrides):
         start = transfer_start(sol)
     sols = []
     for N in p.points:
-        s = solve_on(scene, drv, theta, drift, N, p.c_max, res, start, p.tol, prog(f"N={N}"))
+        s = solve_on(scene, drv, theta, drift, N, p.c_max, res, start, p.tol, prog(f"N={N}"),
+                     coarse_points=p.coarse_points or None)
         calls += s.result.operator_calls
         sols.append(s)
         start = transfer_start(s)
@@ -378,7 +345,8 @@ def _solve(scene, preset, progress, axis_temperatures, forces, overrides):
     if p.quadrature_check:
         base = sols[0]
         sq = solve_on(scene, drv, theta, drift, p.points[0], p.c_max, refined(res),
-                      transfer_start(base), p.tol, max_newton=1)
+                      transfer_start(base), p.tol, max_newton=1,
+                      coarse_points=p.coarse_points or None)
         calls += sq.result.operator_calls
         sq_scal = _scalars(scene, sq)
         quad_err = {k: np.abs(sq_scal[k] - scal[0][k]) for k in best}

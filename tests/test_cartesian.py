@@ -236,3 +236,33 @@ def test_marginal_pdfs_of_a_maxwellian_are_unit_gaussians():
     ps = g.speed_pdf(u, 1.0, g.moments(u, 1.0), SPEED_EDGES)
     c = 0.5 * (SPEED_EDGES[1:] + SPEED_EDGES[:-1])
     assert np.max(np.abs(ps - 2 * c * np.exp(-c ** 2))) < 2e-2
+
+
+def test_nonlocal_jacobian_matches_finite_differences():
+    """The analytic Jacobian (local sparse part + nonlocal dense part, corrections to first
+    order) of the steady residual against central differences at a perturbed state: the
+    two-level preconditioner's coarse operator. Without the corrections' terms the error
+    was 0.24, without the momentum-target term 0.09 (measured at 12 x 12)."""
+    import scipy.sparse as sp
+    from kinetic.operators.cartesian_collision import CartesianResolution
+    from kinetic.operators.cartesian_jacobian import nonlocal_jacobian
+    from kinetic.solvers.cartesian_two_level import TwoLevelProblem
+
+    sc = load_scene("paper_default")
+    drv = driving(sc)
+    theta = np.array([[0.15, 0.13], [0.3, 0.28]])
+    grids, op, fps = build(sc, drv, theta, np.zeros((2, 2)), 10, 6.0,
+                           CartesianResolution(2, 1.5, 5.0, 6, 2))
+    pb = TwoLevelProblem(sc, grids, op, fps)
+    rng = np.random.default_rng(1)
+    u = [g.maxwellian_log(sc.densities[i], sc.masses[i], 1.1 * theta[i])
+         + 0.05 * rng.standard_normal((10, 10)) for i, g in enumerate(grids)]
+    x = np.concatenate([a.ravel() for a in u])
+    R, (nu, gain) = pb.residual(x)
+    A = nonlocal_jacobian(pb, u, gain, nu) + sp.block_diag(pb._local(u, (nu, gain), 0.0)).toarray()
+    J = np.zeros_like(A)
+    for k in range(x.size):
+        e = np.zeros_like(x)
+        e[k] = 1e-6
+        J[:, k] = (pb.residual(x + e)[0] - pb.residual(x - e)[0]) / 2e-6
+    assert np.linalg.norm(A - J) < 0.02 * np.linalg.norm(J)

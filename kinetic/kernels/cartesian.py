@@ -223,3 +223,112 @@ def weak_moments_pair(xi, yi, Wfi, xj, yj, Wfj, kf, b3, a4, c4, out):
         out[a, 1] = Wfi[a] * m1
         out[a, 2] = Wfi[a] * e0
         out[a, 3] = Wfi[a] * e1
+
+
+@njit(inline="always", **JIT_OPTIONS)
+def _stencil_add(J, row, u, x0, y0, ihx, ihy, ucap, x, y, scale):
+    """J[row, node] += scale * d(interpolant at (x, y)) / d u[node] over the 4 x 4 stencil
+    (nodes flattened row-major); nothing where the extrapolated value is capped (constant)."""
+    n = u.shape[0]
+    m = u.shape[1]
+    bx, a0, a1, a2, a3, ox = _weights1((x - x0) * ihx, n)
+    by, b0, b1, b2, b3, oy = _weights1((y - y0) * ihy, m)
+    if ox or oy:
+        if _interp2(u, x0, y0, ihx, ihy, ucap, x, y) >= ucap:
+            return
+    aw = (a0, a1, a2, a3)
+    bw = (b0, b1, b2, b3)
+    for k in range(4):
+        ak = scale * aw[k]
+        base = (bx + k) * m + by
+        for q in range(4):
+            J[row, base + q] += ak * bw[q]
+
+
+@njit(**PARALLEL_OPTIONS)
+def gain_loss_jacobian_pair(ui, gi, capi, uj, gj, capj, cj, rmax, width, xg, wg, th_c, th_s,
+                            th_w, im_c, im_s, im_w, ki, kj, coef, sig, b1, JGi, JGj, JNj):
+    """Derivatives of the raw gain G_ij and loss frequency nu_ij of ``gain_loss_pair`` (same
+    arguments and samples) with respect to the nodal ln f (flattened row-major):
+    JGi[r, c] += dG[r] / du_i[c], JGj[r, c] += dG[r] / du_j[c], JNj[r, c] += dnu[r] / du_j[c],
+    r = a * m + b the node of species i. Each sample's exp(l_i + l_j) times the interpolation
+    weights of its two 4 x 4 stencils (the preconditioner's coarse Jacobian,
+    docs/numerics.md#steady-solver).
+
+    Longer than 80 lines because it walks exactly the sample loop of ``gain_loss_pair``.
+    """
+    n = ui.shape[0]
+    m = ui.shape[1]
+    ihxi = 1.0 / gi[2]
+    ihyi = 1.0 / gi[3]
+    ihxj = 1.0 / gj[2]
+    ihyj = 1.0 / gj[3]
+    nt = th_c.shape[0]
+    ns = im_c.shape[0]
+    ng = xg.shape[0]
+    npan = int(math.ceil(rmax / width - 1e-9))
+    for a in prange(n):
+        ed = np.empty(npan + 2)
+        for b in range(m):
+            row = a * m + b
+            vx = gi[0] + a * gi[2]
+            vy = gi[1] + b * gi[3]
+            dx = vx - cj[0]
+            dy = vy - cj[1]
+            rv = math.sqrt(dx * dx + dy * dy)
+            if rv > 0.0:
+                ex = dx / rv
+                ey = dy / rv
+            else:
+                ex = 1.0
+                ey = 0.0
+            ed[0] = 0.0
+            ne = 1
+            for k in range(1, npan + 1):
+                e = min(k * width, rmax)
+                prev = ed[ne - 1]
+                if prev < rv < e and rv - prev > 1e-9 * width and e - rv > 1e-9 * width:
+                    ed[ne] = rv
+                    ne += 1
+                ed[ne] = e
+                ne += 1
+            for p in range(ne - 1):
+                lo = ed[p]
+                hi = ed[p + 1]
+                half = 0.5 * (hi - lo)
+                for q in range(ng):
+                    rho = lo + half * (xg[q] + 1.0)
+                    wr = half * wg[q] * rho
+                    for t in range(nt):
+                        cx = ex * th_c[t] - ey * th_s[t]
+                        cy = ey * th_c[t] + ex * th_s[t]
+                        wx = cj[0] + rho * cx
+                        wy = cj[1] + rho * cy
+                        gx = vx - wx
+                        gy = vy - wy
+                        gn = math.sqrt(gx * gx + gy * gy)
+                        if gn == 0.0:
+                            continue
+                        base = wr * th_w[t] * gn
+                        fw = math.exp(_interp2(uj, gj[0], gj[1], ihxj, ihyj, capj, wx, wy))
+                        _stencil_add(JNj, row, uj, gj[0], gj[1], ihxj, ihyj, capj, wx, wy,
+                                     sig * b1 * base * fw)
+                        hx = gx / gn
+                        hy = gy / gn
+                        for s in range(ns):
+                            sx = im_c[s] * hx - im_s[s] * hy
+                            sy = im_s[s] * hx + im_c[s] * hy
+                            gs = gn * im_c[s]
+                            kv = ki * gs
+                            kw = kj * gs
+                            xi_ = vx - kv * sx
+                            yi_ = vy - kv * sy
+                            xj_ = wx + kw * sx
+                            yj_ = wy + kw * sy
+                            li = _interp2(ui, gi[0], gi[1], ihxi, ihyi, capi, xi_, yi_)
+                            lj = _interp2(uj, gj[0], gj[1], ihxj, ihyj, capj, xj_, yj_)
+                            e = coef * base * im_w[s] * math.exp(li + lj)
+                            _stencil_add(JGi, row, ui, gi[0], gi[1], ihxi, ihyi, capi, xi_,
+                                         yi_, e)
+                            _stencil_add(JGj, row, uj, gj[0], gj[1], ihxj, ihyj, capj, xj_,
+                                         yj_, e)

@@ -1,5 +1,6 @@
-"""Matrix-free Newton-Krylov for the Cartesian steady states: GMRES on finite-difference
-Jacobian-vector products, preconditioned by the sparse local Jacobian (SuperLU); a constant mass
+"""Matrix-free Newton-Krylov for the Cartesian steady states: GMRES (right-preconditioned,
+``gmres_right``) on finite-difference Jacobian-vector products, preconditioned by the sparse
+local Jacobian (SuperLU) or the two-level preconditioner of ``cartesian_two_level``; a constant mass
 term keeps the system regular.  docs/numerics.md#steady-solver.
 
 ``newton_krylov`` is longer than 80 lines because the inexact-Newton loop (Eisenstat-Walker
@@ -11,9 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.linalg import LinearOperator, gmres, splu
+from scipy.sparse.linalg import LinearOperator, splu
 
-__all__ = ["NKResult", "Problem", "newton_krylov"]
+__all__ = ["NKResult", "Problem", "gmres_right", "newton_krylov"]
 
 
 @dataclass
@@ -66,6 +67,34 @@ class Problem:
         return LinearOperator((N, N), matvec=apply)
 
 
+def gmres_right(A, b, M, rtol, maxiter=40):
+    """Right-preconditioned GMRES without restarts: min ||b - A M^-1 y|| over the Krylov space
+    of A M^-1 (Arnoldi, modified Gram-Schmidt), stopped when the residual estimate (exact in
+    exact arithmetic, no extra product) is below rtol ||b||. Returns (x, iterations); one
+    product with A (one operator call) per iteration, none to check the result."""
+    beta = float(np.linalg.norm(b))
+    if beta == 0.0:
+        return np.zeros_like(b), 0
+    V, Z = [b / beta], []
+    H = np.zeros((maxiter + 1, maxiter))
+    y = np.zeros(0)
+    for k in range(maxiter):
+        Z.append(M.matvec(V[k]))
+        w = A.matvec(Z[k])
+        for i in range(k + 1):
+            H[i, k] = float(w @ V[i])
+            w = w - H[i, k] * V[i]
+        H[k + 1, k] = float(np.linalg.norm(w))
+        e = np.zeros(k + 2)
+        e[0] = beta
+        y, *_ = np.linalg.lstsq(H[:k + 2, :k + 1], e, rcond=None)
+        res = float(np.linalg.norm(H[:k + 2, :k + 1] @ y - e))
+        if res <= rtol * beta or H[k + 1, k] <= 1e-14 * beta:
+            break
+        V.append(w / H[k + 1, k])
+    return sum(yi * zi for yi, zi in zip(y, Z)), len(Z)
+
+
 def _log_step(d):
     """Newton step applied in ln f where f grows and in f where it shrinks (steady.py)."""
     return np.where(d >= 0.0, d, np.log(np.maximum(1.0 + d, 1e-6)))
@@ -106,12 +135,9 @@ def newton_krylov(problem, u0, tol=1e-9, max_newton=30, progress=None, eta_max=0
                 eta = eta_fixed
             elif rms_old is not None and dt is None:
                 eta = min(eta_max, max(0.9 * (rms / rms_old) ** 2, 1e-4, 0.5 * tol / rms))
-            count = [0]
             A = LinearOperator((x.size, x.size), matvec=jv)
-            delta, info = gmres(A, -R, rtol=eta if dt is None else 0.1, restart=40, maxiter=3,
-                                M=M, callback=lambda _: count.__setitem__(0, count[0] + 1),
-                                callback_type="pr_norm")
-            lin += count[0]
+            delta, its = gmres_right(A, -R, M, eta if dt is None else 0.1)
+            lin += its
             delta = np.minimum(np.nan_to_num(delta, nan=0.0), max_step)
             lam, accepted = 1.0, False
             for _ in range(8 if dt is None else 1):
