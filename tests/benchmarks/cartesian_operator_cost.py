@@ -1,12 +1,13 @@
 """Cost of one Cartesian collision-operator call against the grid size and the quadrature size.
 
-    NUMBA_NUM_THREADS=1 python tests/benchmarks/cartesian_operator_cost.py [--quick]
+    NUMBA_NUM_THREADS=1 python tests/benchmarks/cartesian_operator_cost.py [--quick | --solve-only]
 
 Binary mixture ``paper_default`` (4 ordered pairs), Maxwellians at the closure temperatures.
 Prints per setting: nodes per species, gain samples per node and pair, CPU time per call
 (median of repeats; CPU time, not wall time, because the machine may be shared), and the cost
-per sample. Then one steady solve at 64 x 64 per species started from a converged 24 x 24
-solution (the pipeline's last stage), with its operator calls and CPU time.
+per sample. Then the binary mixture solved at 64 x 64 per species (``solve_64``): operator
+calls, Newton and GMRES iterations and CPU time per stage, the total, and T_i and a2 against
+the radial solver's fine preset (``--solve-only``: that part alone).
 """
 import sys
 import time
@@ -64,20 +65,49 @@ def main(quick=False):
     if quick:
         return
     print()
-    # the last pipeline stage: 64^2 per species from a converged 24^2 solution
-    drv = an.driving(sc)
-    theta, drift = an.start_state(sc, drv)
-    t0 = time.process_time()
-    s0 = an.solve_on(sc, drv, theta, drift, 24, 6.5, res, an.maxwellian_start(sc, theta, drift),
-                     1e-7)
-    t1 = time.process_time()
-    s1 = an.solve_on(sc, drv, theta, drift, 64, 6.5, res, an.transfer_start(s0), 1e-8)
-    t2 = time.process_time()
-    T = [m["temperature"] for m in s1.moments]
-    print(f"24^2 solve: {s0.result.operator_calls} calls, {t1 - t0:.1f} s CPU; 64^2 from it: "
-          f"{s1.result.operator_calls} calls ({s1.result.newton_steps} Newton, "
-          f"{s1.result.linear_iterations} GMRES), {t2 - t1:.1f} s CPU; T = {np.round(T, 7)}")
+    solve_64(sc)
 
+
+def solve_64(sc, tol=1e-5):
+    """Binary mixture at 64 x 64 per species (draft quadrature): sizing solve (16 x 16,
+    c_max 5, quick quadrature, tol 1e-3) -> 32 x 32 -> 64 x 64, the two-level preconditioner
+    (16 x 16 coarse grid); T_i and a2 against the radial solver's fine preset."""
+    from kinetic.methods.grid import solve as radial_solve
+
+    res = an.PRESETS["draft"].resolution
+    drv = an.driving(sc)
+    rows = []
+    t0 = time.process_time()
+    theta, drift = an.start_state(sc, drv)
+    s = an.solve_on(sc, drv, theta, drift, 16, 5.0, an.PRESETS["quick"].resolution,
+                    an.maxwellian_start(sc, theta, drift), 1e-3)
+    rows.append(("sizing 16^2", s, time.process_time() - t0))
+    theta = np.array([m["temperature_axis"] for m in s.moments])
+    drift = np.array([m["drift"] for m in s.moments])
+    for N in (32, 64):
+        t1 = time.process_time()
+        s = an.solve_on(sc, drv, theta, drift, N, 6.5, res, an.transfer_start(s), tol,
+                        coarse_points=16)
+        rows.append((f"{N}^2", s, time.process_time() - t1))
+    total = time.process_time() - t0
+    print(f"| stage | operator calls | Newton | GMRES | CPU s | max residual |")
+    print("|---|---|---|---|---|---|")
+    for name, s, t in rows:
+        r = s.result
+        print(f"| {name} | {r.operator_calls} | {r.newton_steps} | {r.linear_iterations} | "
+              f"{t:.1f} | {r.residual:.1e} |")
+    print(f"total CPU time of the 64^2 binary-mixture solve: {total:.1f} s")
+    ref = radial_solve(sc, "fine")
+    T = np.array([m["temperature"] for m in s.moments])
+    a2 = np.array([m["a2"] for m in s.moments])
+    Tr, a2r = ref.temperature.values, ref.a2.values
+    print(f"T_i = {np.round(T, 7)} vs radial fine {np.round(Tr, 7)}: relative error "
+          f"{np.array2string((T - Tr) / Tr, formatter={"float": "{:.1e}".format})}")
+    print(f"a2 = {np.round(a2, 6)} vs radial fine {np.round(a2r, 6)}: error "
+          f"{np.array2string(a2 - a2r, formatter={"float": "{:.1e}".format})}")
 
 if __name__ == "__main__":
-    main(quick="--quick" in sys.argv)
+    if "--solve-only" in sys.argv:
+        solve_64(load_scene("paper_default"))
+    else:
+        main(quick="--quick" in sys.argv)
