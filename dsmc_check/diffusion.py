@@ -21,14 +21,20 @@ from one origin to the next, so the cost per sample is O(N d). The error of D_i 
 batch-means error of the series x_k (:mod:`dsmc_check.statistics`: integrated autocorrelation
 time, :func:`~dsmc_check.statistics.batch_plan`), the way the DSMC dataset's errors are made.
 The VACF curve itself is accumulated from origins every ``L/8`` samples (for plots and as a
-check of the integral). The same estimator on ``sqrt(N_i) U_i`` (U_i the species' mean velocity)
-gives the collective coefficient ``N_i/d int <U_i(0) . U_i(t)> dt``, the Green-Kubo partner of
-the mobility under a force on the whole species (``kinetic.anisotropic``'s mobility), which
-collisions within species i do not damp (they conserve its momentum).
+check of the integral).
 
-Einstein ratio ``E_i = mu_i T_i / D_i^self`` with the mobility of a *tracer* of species i (a
-particle pulled alone; :func:`tracer_scene` builds the scene whose low-concentration copies of
-the species carry the force): 1 in an elastic gas with a bath (fluctuation-dissipation).
+Einstein ratio ``E_i = mu_i T_i / D_i^self`` with the mobility of a *tagged* particle of species i,
+not the mobility under a force on the whole species (``kinetic.anisotropic``'s ``mobility`` of a
+forced species): collisions within species i conserve its momentum, so a force on all of it is
+resisted only by the bath and the other species (a mobility about 10 times the tagged one in
+``paper_default``), and a few pulled copies at low concentration drag the whole gas along
+(momentum leaves only through the weak bath; 3 % of the heavy tagged mobility at concentration
+1e-3 in ``paper_default``). :func:`pulled_halves_scene` splits every species into two identical
+halves pulled by +F and -F: the gas as a whole is not dragged (symmetry), and in linear
+response a half's drift is ``F`` times the tagged-particle mobility (the cross-correlations of
+distinct particles of one species enter with opposite signs from the two halves and cancel, up
+to one pair in N_i/2). :func:`tagged_mobility` reads it from a grid or DSMC dataset of that
+scene. In an elastic gas with a bath ``E_i = 1`` (fluctuation-dissipation).
 The regular driver (:mod:`dsmc_check.homogeneous`) is not touched: this module runs its own loop
 over the same kernels.
 """
@@ -45,7 +51,7 @@ from .sampling import _GMAX_GROWTH, _gmax, _initial_state, initial_temperatures
 from .system import System, system_from_scene
 
 __all__ = ["VacfAccumulator", "simulate_vacf", "analyse", "run", "Diffusion", "einstein_ratio",
-           "tracer_scene", "MAX_BUFFER_BYTES"]
+           "pulled_halves_scene", "tagged_mobility", "MAX_BUFFER_BYTES"]
 
 #: largest history buffer ``(L + 1) x rows x d`` float64 allowed (bytes)
 MAX_BUFFER_BYTES = 4e8
@@ -138,8 +144,7 @@ def _check(system: System, lag_step, max_lag, t_record, burn_in):
 def simulate_vacf(system: System, t_record: float, lag_step: float, max_lag: float, seed=0,
                   t_init=None, burn_in: float = 0.0) -> dict:
     """Run the particle system, discard ``burn_in``, then sample every ``lag_step`` for
-    ``t_record`` and feed the streaming estimator (rows: every particle, then ``sqrt(N_i) U_i``
-    per species). Returns a dict of raw records (:func:`analyse` makes the estimates)."""
+    ``t_record`` and feed the streaming estimator (every particle). Returns a dict of raw records (:func:`analyse` makes the estimates)."""
     L, n = _check(system, lag_step, max_lag, t_record, burn_in)
     d, ns = system.dimension, system.counts.size
     root = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
@@ -156,8 +161,7 @@ def simulate_vacf(system: System, t_record: float, lag_step: float, max_lag: flo
     gmax_seen = np.zeros(npt)
     gmax = _gmax(system, t_init, None)
     off = system.offsets
-    acc = VacfAccumulator(np.concatenate([off, off[-1] + 1 + np.arange(ns)]), L, lag_step, d)
-    sqn = np.sqrt(system.counts.astype(np.float64))
+    acc = VacfAccumulator(off, L, lag_step, d)
     temps = np.zeros((n, ns))
     n_burn = int(math.ceil(burn_in / lag_step))
     t = 0.0
@@ -171,14 +175,13 @@ def simulate_vacf(system: System, t_record: float, lag_step: float, max_lag: flo
         K.synchronize(t, state, off, system.masses, system.beta, system.var, system.diff, rs,
                       ki, wi, fi, e_bath)
         v = state[:, :d]
-        u = np.add.reduceat(v, off[:-1], axis=0) / system.counts[:, None]
         tk = system.masses * np.add.reduceat(np.einsum("rd,rd->r", v, v), off[:-1]) \
             / (d * system.counts)
         gmax = _gmax(system, tk, gmax_seen)
         gmax_seen[:] = 0.0
         if k >= n_burn:
             temps[k - n_burn] = tk
-            acc.add(np.concatenate([v, sqn[:, None] * u]))
+            acc.add(v)
     return dict(series=acc.series(), vacf=acc.vacf(), temperature=temps, lag_step=lag_step,
                 lags=L, dimension=d, n_species=ns, masses=system.masses.copy(),
                 n_collisions=n_coll, exceed=n_exceed)
@@ -186,19 +189,16 @@ def simulate_vacf(system: System, t_record: float, lag_step: float, max_lag: flo
 
 @dataclass(frozen=True)
 class Diffusion:
-    """Self-diffusion D_i^self, the collective coefficient, temperatures, their standard errors
+    """Self-diffusion D_i^self, the kinetic temperatures T_i, their standard errors
     (batch means), the VACF ``<v(0) . v(t)>`` per species on ``lag``, ``tail`` = VACF(max_lag) /
     VACF(0), and the batch plans' messages (empty when adequate)."""
 
     self_diffusion: np.ndarray
     self_diffusion_stderr: np.ndarray
-    collective: np.ndarray
-    collective_stderr: np.ndarray
     temperature: np.ndarray
     temperature_stderr: np.ndarray
     lag: np.ndarray
     vacf: np.ndarray
-    collective_vacf: np.ndarray
     tail: np.ndarray
     messages: tuple = ()
 
@@ -225,23 +225,24 @@ def analyse(raw: dict) -> Diffusion:
     tm, te, m2 = _mean_and_error(raw["temperature"])
     lag = np.arange(raw["lags"] + 1) * raw["lag_step"]
     vacf = raw["vacf"]
-    tail = vacf[:ns, -1] / vacf[:ns, 0]
-    return Diffusion(dm[:ns], de[:ns], dm[ns:], de[ns:], tm, te, lag, vacf[:ns], vacf[ns:],
-                     tail, tuple(m1 + m2))
+    return Diffusion(dm, de, tm, te, lag, vacf, vacf[:, -1] / vacf[:, 0], tuple(m1 + m2))
 
 
 def run(scene, particles: int = 2000, time: float = 1000.0, lag_step: float | None = None,
         max_lag: float | None = None, burn_in: float | None = None, seed: int = 0) -> Diffusion:
     """Self-diffusion of every species of a force-free ``scene`` (isotropic friction bath).
 
-    Defaults: ``lag_step`` = tau_c / 8 (tau_c the scene's mean free time), ``max_lag`` = 10 / (
+    Defaults: ``lag_step`` = tau_c / 8 (tau_c the scene's mean free time at the coldest
+    closure temperature, ``tau_c(T_b) sqrt(T_b / min T_i)``), ``max_lag`` = 10 / (
     beta_min + 1/tau_c x (smallest m_i / largest m_j ratio, at most 1)), ``burn_in`` = max_lag;
     the start is the Maxwellian closure's temperatures (:func:`dsmc_check.sampling.initial_temperatures`)."""
     if isinstance(scene, str) or hasattr(scene, "__fspath__"):
         from kinetic.scene import load_scene
         scene = load_scene(scene)
     system = system_from_scene(scene, int(particles))
-    tau_c = scene.mean_free_time()
+    t_init = initial_temperatures(scene)
+    # the mean free time at the coldest species' temperature (collisions slow as sqrt(T))
+    tau_c = scene.mean_free_time() * math.sqrt(scene.bath_temperature / float(np.min(t_init)))
     if lag_step is None:
         lag_step = tau_c / 8.0
     if max_lag is None:
@@ -250,8 +251,7 @@ def run(scene, particles: int = 2000, time: float = 1000.0, lag_step: float | No
         max_lag = 10.0 / slow
     if burn_in is None:
         burn_in = max_lag
-    raw = simulate_vacf(system, time, lag_step, max_lag, seed, initial_temperatures(scene),
-                        burn_in)
+    raw = simulate_vacf(system, time, lag_step, max_lag, seed, t_init, burn_in)
     return analyse(raw)
 
 
@@ -265,25 +265,43 @@ def einstein_ratio(mobility, mobility_err, temperature, temperature_err, diffusi
     return e, np.abs(e) * rel
 
 
-def tracer_scene(scene, force, concentration: float = 1e-3):
-    """``scene`` plus, for every species, a mechanically identical copy ("<name>_tracer") at
-    ``concentration`` x its density carrying the force ``force`` (a d-vector): its drift per
-    force is the mobility of a particle pulled alone (the Einstein relation's mobility), up to
-    O(concentration) from collisions among the copies."""
+def pulled_halves_scene(scene, force):
+    """``scene`` with every species split into two identical halves, "<name>_plus" pulled by
+    ``+force`` and "<name>_minus" by ``-force`` (a d-vector; docs/physics.md#anisotropy): in
+    linear response each half drifts at ``+-F`` times the tagged-particle mobility and the gas
+    as a whole is not dragged (see the module docstring)."""
     from kinetic.scene.model import Scene
-    if not (0.0 < concentration < 1.0):
-        raise ValueError(f"concentration = {concentration}: allowed 0 < concentration < 1")
+    f = [float(x) for x in force]
+    if len(f) != scene.dimension or not any(f) or not all(math.isfinite(x) for x in f):
+        raise ValueError(f"force = {force}: need {scene.dimension} finite components, not all "
+                         "zero")
     d = scene.to_dict()
-    copies = []
-    for s in d["species"]:
-        c = dict(s)
-        c["name"] = f"{s['name']}_tracer"
-        c["density"] = s["density"] * concentration
-        c["force"] = [float(f) for f in force]
-        copies.append(c)
-    d["species"] = list(d["species"]) + copies
+    halves = []
+    for sign, tag in ((1.0, "plus"), (-1.0, "minus")):
+        for s in d["species"]:
+            c = dict(s)
+            c["name"] = f"{s['name']}_{tag}"
+            c["density"] = 0.5 * s["density"]
+            c["force"] = [sign * x for x in f]
+            halves.append(c)
+    d["species"] = halves
     r = d.get("collisions", {}).get("restitution")
-    if isinstance(r, (list, tuple)):  # a matrix: the copies collide like their originals
+    if isinstance(r, (list, tuple)):  # a matrix: the halves collide like their originals
         rows = [list(row) + list(row) for row in r]
         d["collisions"] = dict(d["collisions"], restitution=rows + rows)
-    return Scene.from_dict(d, f"{scene.name}_tracers")
+    return Scene.from_dict(d, f"{scene.name}_pulled_halves")
+
+
+def tagged_mobility(ds, force, axis: int = 0):
+    """``(mu, err)`` per original species from a grid or DSMC dataset of
+    :func:`pulled_halves_scene`: ``mu_i = (u_plus - u_minus) / (2 F)`` along ``axis``; the
+    error from the dataset's ``drift_velocity_error`` (grid) or ``drift_velocity_stderr``
+    (DSMC), the halves' errors combined as independent."""
+    u = np.asarray(ds["drift_velocity"].values)[:, axis]
+    key = "drift_velocity_error" if "drift_velocity_error" in ds else "drift_velocity_stderr"
+    e = np.asarray(ds[key].values)[:, axis]
+    f = float(force[axis])
+    s = u.size // 2
+    mu = (u[:s] - u[s:]) / (2.0 * f)
+    err = np.sqrt(e[:s] ** 2 + e[s:] ** 2) / (2.0 * abs(f))
+    return mu, err
