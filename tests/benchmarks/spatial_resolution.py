@@ -3,6 +3,7 @@ cell size, the simulated particles per cell and the time step.
 
     NUMBA_CACHE_DIR=/tmp/nbcache python tests/benchmarks/spatial_resolution.py [--quick]
     NUMBA_CACHE_DIR=/tmp/nbcache python tests/benchmarks/spatial_resolution.py --per-cell
+    NUMBA_CACHE_DIR=/tmp/nbcache python tests/benchmarks/spatial_resolution.py --scaling
 
 Scene: the paper's box parameters in a smaller box (L = 10, N_1 = N_2 = 50 real particles,
 density n = 1 and hard-disk mean free time tau_c = 0.16 at T_b, recipe 2, tau_b = 10,
@@ -15,6 +16,13 @@ lambda, and dt at the default cell.  The defaults of dsmc_check.spatial.driver a
 simulated particles, each with cells of 0.6, 2 and 6 lambda (time 150, seed 7), against the grid
 solver on the homogeneous twin (standard preset).  The bias follows the simulated particles per
 cell, not their total number: a finite-population (propagation of chaos) effect of the cells.
+
+``--scaling`` separates the particles per cell N_c from the cell size at fixed N_c (time 300,
+seed 7): 8000 particles with cells of 2, 4, 6 lambda, 32000 with 2 lambda (N_c = 47 as at
+8000 and 4 lambda) and 32000 in a box of L = 20 with 6 lambda (N_c = 111, as at 8000 and
+6 lambda in L = 10: the same N_c with four times the total).  At equal N_c the bias grows with
+the cell size, most for the heavy species: the members of a cell stay correlated until they
+leave it, which takes a time ~ cell size / thermal speed.
 """
 from __future__ import annotations
 
@@ -64,7 +72,7 @@ def main(quick=False):
         row(f"dt {f} tau_c", sc, n_ref, t_total)
 
 
-def per_cell():
+def _reference():
     import kinetic
     from dsmc_check.spatial.driver import resolve
     from spatial_common import homogeneous_twin
@@ -74,27 +82,55 @@ def per_cell():
     g = kinetic.solve(homogeneous_twin(base), method="grid", preset="standard", progress=False)
     t1, t2, a2 = (float(g.temperature[0]), float(g.temperature[1]), float(g.a2[0]))
     print(f"grid (homogeneous twin, standard): T1 = {t1:.5f}, T2 = {t2:.5f}, a2 light = {a2:.4f}")
-    print("| N_sim | cell / lambda | per cell | T1 bias | T2 bias | T1/T2 bias | a2 light bias |")
-    print("|---|---|---|---|---|---|---|")
+    return lam, t1, t2, a2
+
+
+def _bias_row(ref, n, c, t_total, box=10.0):
+    """One run of the small box (or a box of edge ``box`` at the same density) with ``n``
+    simulated particles and cells of ``c`` mean free paths: biases against ``ref``."""
     from dsmc_check.spatial import run
+
+    lam, t1, t2, a2 = ref
+    real = int(round(50 * box * box / 100.0))
+    sc = box_scene(0.2, 0.1, box=box, numbers=(real, real), collision_time=0.16,
+                   dsmc={"cell_size": c * lam})
+    ds = run(sc, particles=n, time=t_total, seed=7)
+    T, Te = ds.temperature.values, ds.temperature_stderr.values
+    r, re = float(ds.temperature_ratio), float(ds.temperature_ratio_stderr)
+    b, be = float(ds.a2[0]), float(ds.a2_stderr[0])
+    print(f"| {n} | {box:g} | {c:g} | {ds.attrs['particles_per_cell']:.1f} | "
+          f"{100 * (T[0] / t1 - 1):+.2f} ± {100 * Te[0] / t1:.2f} % | "
+          f"{100 * (T[1] / t2 - 1):+.2f} ± {100 * Te[1] / t2:.2f} % | "
+          f"{100 * (r / (t1 / t2) - 1):+.2f} ± {100 * re / (t1 / t2):.2f} % | "
+          f"{100 * (b / a2 - 1):+.1f} ± {100 * be / a2:.1f} % |", flush=True)
+
+
+_HEADER = ("| N_sim | box L | cell / lambda | per cell | T1 bias | T2 bias | T1/T2 bias | "
+           "a2 light bias |\n|---|---|---|---|---|---|---|---|")
+
+
+def per_cell():
+    ref = _reference()
+    print(_HEADER)
     for n in (8000, 32000):
         for c in (0.6, 2.0, 6.0):
             if n == 32000 and c == 0.6:
                 continue
-            sc = box_scene(0.2, 0.1, collision_time=0.16, dsmc={"cell_size": c * lam})
-            ds = run(sc, particles=n, time=150.0, seed=7)
-            T, Te = ds.temperature.values, ds.temperature_stderr.values
-            r, re = float(ds.temperature_ratio), float(ds.temperature_ratio_stderr)
-            b, be = float(ds.a2[0]), float(ds.a2_stderr[0])
-            print(f"| {n} | {c:g} | {ds.attrs['particles_per_cell']:.1f} | "
-                  f"{100 * (T[0] / t1 - 1):+.2f} ± {100 * Te[0] / t1:.2f} % | "
-                  f"{100 * (T[1] / t2 - 1):+.2f} ± {100 * Te[1] / t2:.2f} % | "
-                  f"{100 * (r / (t1 / t2) - 1):+.2f} ± {100 * re / (t1 / t2):.2f} % | "
-                  f"{100 * (b / a2 - 1):+.1f} ± {100 * be / a2:.1f} % |", flush=True)
+            _bias_row(ref, n, c, 150.0)
+
+
+def scaling():
+    ref = _reference()
+    print(_HEADER)
+    for n, c, box in ((8000, 2.0, 10.0), (8000, 4.0, 10.0), (8000, 6.0, 10.0),
+                      (32000, 2.0, 10.0), (32000, 6.0, 20.0)):
+        _bias_row(ref, n, c, 300.0, box)
 
 
 if __name__ == "__main__":
     if "--per-cell" in sys.argv:
         per_cell()
+    elif "--scaling" in sys.argv:
+        scaling()
     else:
         main("--quick" in sys.argv)
