@@ -33,10 +33,11 @@ __all__ = ["run", "resolve", "build_engine", "Settings", "DEFAULT_DT_MFT", "DEFA
 #: default time step, in mean free times (tests/benchmarks/spatial_time_step.py)
 DEFAULT_DT_MFT = 0.1
 #: default cell edge, in mean free paths, and simulated particles per cell
-#: (tests/benchmarks/spatial_resolution.py, alpha = 0.2: the bias of T_i and a2 falls with the
-#: particles per cell, ~11 %/(per cell) for T_1, while the cell size between 1 and 4 lambda at
-#: fixed particles per cell does not matter within the errors; 2 lambda and 40 per cell cost the
-#: same particles as 1 lambda and 10, and halve the bias)
+#: (tests/benchmarks/spatial_resolution.py --per-cell / --scaling, alpha = 0.2: the bias of T_i
+#: and a2 falls with the particles per cell N_c, ~0.15/N_c for T_1, not with the total number;
+#: at equal N_c it grows with the cell size, most for the heavy species (T_2: +0.48 % at
+#: 2 lambda, +1.22 % at 4 lambda, N_c = 47); 2 lambda and 40 per cell cost the same particles as
+#: 1 lambda and 10, and halve the bias)
 DEFAULT_CELL_MFP = 2.0
 DEFAULT_PER_CELL = 40.0
 #: fixed_rate rule: default r_B in real interparticle spacings n^(-1/d)
