@@ -51,7 +51,7 @@ from .sampling import _GMAX_GROWTH, _gmax, _initial_state, initial_temperatures
 from .system import System, system_from_scene
 
 __all__ = ["VacfAccumulator", "simulate_vacf", "analyse", "run", "Diffusion", "einstein_ratio",
-           "pulled_halves_scene", "tagged_mobility", "MAX_BUFFER_BYTES"]
+           "pulled_halves_scene", "tagged_mobility", "einstein_row", "MAX_BUFFER_BYTES"]
 
 #: largest history buffer ``(L + 1) x rows x d`` float64 allowed (bytes)
 MAX_BUFFER_BYTES = 4e8
@@ -305,3 +305,40 @@ def tagged_mobility(ds, force, axis: int = 0):
     mu = (u[:s] - u[s:]) / (2.0 * f)
     err = np.sqrt(e[:s] ** 2 + e[s:] ** 2) / (2.0 * abs(f))
     return mu, err
+
+
+def einstein_row(scene, forces=(0.01, 0.1), preset="quick", particles=2000, time=2000.0,
+                 mobility_particles=4000, mobility_time=4000.0, seed=0) -> dict:
+    """One row of the Einstein-ratio table for a force-free ``scene`` (2-D, friction bath).
+
+    D_i^self and T_i from :func:`run` (``particles``, ``time``); the tagged mobility on the
+    Cartesian grid (``kinetic.anisotropic.solve``, ``preset``) of :func:`pulled_halves_scene`
+    at the two forces ``forces`` x ``sqrt(min T_i / T_b)`` along x (the second also in the
+    DSMC, ``mobility_particles`` for ``mobility_time``); the closure's (Maxwellian mutual
+    friction) ``M_ii - M_i,i+S``. ``E_grid`` uses the grid mobility at the smaller force,
+    ``E_dsmc`` the DSMC's; ``linearity`` = grid mobility at the larger force / smaller - 1."""
+    from kinetic import anisotropic as an
+
+    from . import homogeneous
+    S = scene.n_species
+    scale = math.sqrt(float(np.min(initial_temperatures(scene))) / scene.bath_temperature)
+    fs = [float(f) * scale for f in forces]
+    dif = run(scene, particles=particles, time=time, seed=seed)
+    grid = []
+    for f in fs:
+        ds = an.solve(pulled_halves_scene(scene, [f, 0.0]), preset)
+        grid.append(tagged_mobility(ds, [f, 0.0]))
+    halves = pulled_halves_scene(scene, [fs[-1], 0.0])
+    M = an.closure_mobility(halves, temperatures=np.concatenate([dif.temperature] * 2))
+    mu_cl = np.diag(M)[:S] - np.diag(M, S)
+    dm = homogeneous.run(halves, particles=mobility_particles, time=mobility_time,
+                         seed=seed + 1, progress=False)
+    mu_d = tagged_mobility(dm, [fs[-1], 0.0])
+    args = (dif.temperature, dif.temperature_stderr, dif.self_diffusion,
+            dif.self_diffusion_stderr)
+    return dict(forces=fs, temperature=(dif.temperature, dif.temperature_stderr),
+                diffusion=(dif.self_diffusion, dif.self_diffusion_stderr), grid=grid,
+                closure=mu_cl, dsmc=mu_d, E_grid=einstein_ratio(*grid[0], *args),
+                E_dsmc=einstein_ratio(*mu_d, *args), E_closure=einstein_ratio(
+                    mu_cl, 0.0 * mu_cl, *args), linearity=grid[1][0] / grid[0][0] - 1.0,
+                tail=dif.tail, messages=dif.messages, diffusion_result=dif)
