@@ -32,6 +32,8 @@ class Preset:
 
     points: tuple = (48, 96)
     resolution: Resolution = Resolution()
+    #: quadrature of 3-D scenes where it differs from ``resolution`` (None: the same rule)
+    resolution_3d: Resolution | None = None
     tol: float = 1e-10
     sizing_points: int = 32       # 0: no sizing pass (grids sized from the start's tail)
     randomisations: int = 0
@@ -46,6 +48,13 @@ class Preset:
     max_iterations: int = 80       # Newton steps of the pseudo-transient fallback
     lattice_seed: int = DEFAULT_LATTICE_SEED
 
+    def for_dimension(self, dimension: int) -> "Preset":
+        """The preset as solved in ``dimension``: in 3-D its ``resolution_3d`` (if any) in
+        place of ``resolution``."""
+        if int(dimension) == 3 and self.resolution_3d is not None:
+            return replace(self, resolution=self.resolution_3d, resolution_3d=None)
+        return self
+
 
 #: Error-model factors (kinetic.methods.grid_budget.combine) and residual limits per preset,
 #: calibrated by tests/benchmarks/error_calibration.py (coverage >= 95 % against a refined
@@ -56,6 +65,11 @@ class Preset:
 #: halves the quadrature error; the identity residual enters at face value (weight 1); quick's
 #: quadrature part, not measured, is taken as half its grid part.  The residual limit is the
 #: identity residual the preset's accuracy allows (the residuals run ~3-10x the values' errors).
+#: Fine's 3-D quadrature is chosen by need (tests/benchmarks/fine_cost_3d.py): on one fixed grid
+#: of ``spheres_3d``, against partner 12, angles 32, impact 16, azimuths 20, the errors of one
+#: size lowered at a time are: partner 6 4e-7, azimuths 10 4e-7 and 12 7e-8, angles 16 2e-8,
+#: impact 6 3e-8 (T_i, a2, T_1/T_2), so (6, 16, 6, 12) has the error of the 2-D rule
+#: (6, 24, 10, 12) in 3-D (the partner rule's) at 0.40 of its cost per evaluation.
 PRESETS = {
     "quick": Preset(points=(12, 16), resolution=Resolution(4, 7.0, 8, 4, 6), tol=1e-8,
                     sizing_points=0, quadrature_check=False, residual_limit=1e-2,
@@ -68,6 +82,7 @@ PRESETS = {
                        sizing_points=24, residual_limit=1e-3,
                        grid_safety=3.0, quadrature_safety=2.0, residual_weight=1.0),
     "fine": Preset(points=(48, 96), resolution=Resolution(6, 7.0, 24, 10, 12), tol=1e-11,
+                   resolution_3d=Resolution(6, 7.0, 16, 6, 12),
                    sizing_points=32, residual_limit=1e-4,
                    grid_safety=3.0, quadrature_safety=2.0, residual_weight=1.0),
 }
@@ -91,7 +106,10 @@ def resolve_preset(name, overrides: dict) -> Preset:
     overrides = dict(overrides)
     res_keys = {k: overrides.pop(k) for k in list(overrides) if k in Resolution.__dataclass_fields__}
     if res_keys:
-        p = replace(p, resolution=replace(p.resolution, **res_keys))
+        # an explicit quadrature size holds in every dimension
+        p = replace(p, resolution=replace(p.resolution, **res_keys),
+                    resolution_3d=(None if p.resolution_3d is None
+                                   else replace(p.resolution_3d, **res_keys)))
     if "points" in overrides and overrides["points"] is not None:
         pts = overrides.pop("points")
         pts = (int(pts),) if np.isscalar(pts) else tuple(int(x) for x in pts)

@@ -99,10 +99,13 @@ class GridSolution:
 
 
 class Pipeline:
-    """Runs the solves of one grid-solver call and counts the operator evaluations."""
+    """Runs the solves of one grid-solver call and counts the operator evaluations.  ``p`` is
+    the preset as solved in the scene's dimension (:meth:`Preset.for_dimension`: 3-D scenes
+    may have their own quadrature)."""
 
     def __init__(self, scene, preset, progress=None):
-        self.scene, self.p, self.progress = scene, preset, progress
+        self.scene, self.progress = scene, progress
+        self.p = preset.for_dimension(scene.dimension)
         self.calls = 0
 
     def solve_on(self, grids, op, fp, u0, tol, stage=None, dt0=None, max_newton=40, stall=None):
