@@ -142,9 +142,22 @@ def _check(system: System, lag_step, max_lag, t_record, burn_in):
 
 
 def simulate_vacf(system: System, t_record: float, lag_step: float, max_lag: float, seed=0,
-                  t_init=None, burn_in: float = 0.0) -> dict:
+                  t_init=None, burn_in: float = 0.0, frame: str = "centre_of_mass") -> dict:
     """Run the particle system, discard ``burn_in``, then sample every ``lag_step`` for
-    ``t_record`` and feed the streaming estimator (every particle). Returns a dict of raw records (:func:`analyse` makes the estimates)."""
+    ``t_record`` and feed the streaming estimator (every particle). Returns a dict of raw
+    records (:func:`analyse` makes the estimates).
+
+    ``frame``: "centre_of_mass" (default) correlates ``v_p - P/M`` (P the total momentum, M the
+    total mass), "bath" the bath-frame velocities. Why: collisions conserve P and only the bath
+    damps it (rate beta, slow), so in a finite system a tagged velocity keeps a correlation
+    ``(d T / M) exp(-beta t)`` through P (equal frictions) that the N -> infinity kinetic
+    equation has not: +1/(N <m> beta) in D (1-2 % of the heavy species' D at N = 2000 in
+    ``paper_default``, measured: D falls from 0.1004 at N = 500 to 0.0957 at N = 8000).
+    Subtracting P/M removes it exactly for equal frictions (recipe 2), at leading order
+    otherwise, and changes the rest by O(1/N). Without collisions use "bath" (then P carries
+    no such correlation)."""
+    if frame not in ("centre_of_mass", "bath"):
+        raise ValueError(f"diffusion: frame = {frame!r}: allowed are 'centre_of_mass', 'bath'")
     L, n = _check(system, lag_step, max_lag, t_record, burn_in)
     d, ns = system.dimension, system.counts.size
     root = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
@@ -162,6 +175,8 @@ def simulate_vacf(system: System, t_record: float, lag_step: float, max_lag: flo
     gmax = _gmax(system, t_init, None)
     off = system.offsets
     acc = VacfAccumulator(off, L, lag_step, d)
+    m_row = np.repeat(system.masses, system.counts)[:, None]
+    m_tot = float(m_row.sum())
     temps = np.zeros((n, ns))
     n_burn = int(math.ceil(burn_in / lag_step))
     t = 0.0
@@ -175,6 +190,8 @@ def simulate_vacf(system: System, t_record: float, lag_step: float, max_lag: flo
         K.synchronize(t, state, off, system.masses, system.beta, system.var, system.diff, rs,
                       ki, wi, fi, e_bath)
         v = state[:, :d]
+        if frame == "centre_of_mass":
+            v = v - (m_row * v).sum(axis=0) / m_tot
         tk = system.masses * np.add.reduceat(np.einsum("rd,rd->r", v, v), off[:-1]) \
             / (d * system.counts)
         gmax = _gmax(system, tk, gmax_seen)
@@ -219,7 +236,6 @@ def _mean_and_error(series):
 
 def analyse(raw: dict) -> Diffusion:
     """Estimates and errors from the records of :func:`simulate_vacf`."""
-    ns = raw["n_species"]
     x = raw["series"]
     dm, de, m1 = _mean_and_error(x)
     tm, te, m2 = _mean_and_error(raw["temperature"])
@@ -229,13 +245,15 @@ def analyse(raw: dict) -> Diffusion:
 
 
 def run(scene, particles: int = 2000, time: float = 1000.0, lag_step: float | None = None,
-        max_lag: float | None = None, burn_in: float | None = None, seed: int = 0) -> Diffusion:
+        max_lag: float | None = None, burn_in: float | None = None, seed: int = 0,
+        frame: str = "centre_of_mass") -> Diffusion:
     """Self-diffusion of every species of a force-free ``scene`` (isotropic friction bath).
 
     Defaults: ``lag_step`` = tau_c / 8 (tau_c the scene's mean free time at the coldest
     closure temperature, ``tau_c(T_b) sqrt(T_b / min T_i)``), ``max_lag`` = 10 / (
     beta_min + 1/tau_c x (smallest m_i / largest m_j ratio, at most 1)), ``burn_in`` = max_lag;
-    the start is the Maxwellian closure's temperatures (:func:`dsmc_check.sampling.initial_temperatures`)."""
+    the start is the Maxwellian closure's temperatures
+    (:func:`dsmc_check.sampling.initial_temperatures`)."""
     if isinstance(scene, str) or hasattr(scene, "__fspath__"):
         from kinetic.scene import load_scene
         scene = load_scene(scene)
@@ -251,7 +269,7 @@ def run(scene, particles: int = 2000, time: float = 1000.0, lag_step: float | No
         max_lag = 10.0 / slow
     if burn_in is None:
         burn_in = max_lag
-    raw = simulate_vacf(system, time, lag_step, max_lag, seed, t_init, burn_in)
+    raw = simulate_vacf(system, time, lag_step, max_lag, seed, t_init, burn_in, frame)
     return analyse(raw)
 
 

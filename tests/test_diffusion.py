@@ -43,7 +43,7 @@ def test_bath_only_vacf_and_diffusion_are_exact():
     cut at t_L, within 3 standard errors that are themselves below 3 %."""
     s = _bath_only()
     t_lag = 10.0
-    raw = df.simulate_vacf(s, 200.0, 0.05, t_lag, seed=1, t_init=np.ones(2))
+    raw = df.simulate_vacf(s, 200.0, 0.05, t_lag, seed=1, t_init=np.ones(2), frame="bath")
     r = df.analyse(raw)
     exact = 1.0 / (s.masses * s.beta) * (1.0 - np.exp(-s.beta * t_lag))
     z = (r.self_diffusion - exact) / r.self_diffusion_stderr
@@ -64,7 +64,8 @@ def test_error_bars_match_the_scatter_over_seeds():
     exact = 1.0 - math.exp(-8.0)
     chi2 = []
     for seed in range(8):
-        r = df.analyse(df.simulate_vacf(s, 160.0, 0.1, 8.0, seed=seed, t_init=np.ones(2)))
+        r = df.analyse(df.simulate_vacf(s, 160.0, 0.1, 8.0, seed=seed, t_init=np.ones(2),
+                                        frame="bath"))
         chi2.extend(((r.self_diffusion - exact) / r.self_diffusion_stderr) ** 2)
     print("chi2/dof", np.mean(chi2))
     assert 0.25 < np.mean(chi2) < 2.5
@@ -78,6 +79,8 @@ def test_refused_inputs_name_the_field():
         df.simulate_vacf(s, 1.0, 0.05, 1.0)
     with pytest.raises(ValueError, match="lag_step"):
         df.simulate_vacf(s, 100.0, -1.0, 1.0)
+    with pytest.raises(ValueError, match="frame"):
+        df.simulate_vacf(s, 100.0, 0.05, 1.0, frame="lab")
     wn = build_system(2, [1.0], [1.0], [1.0], np.ones((1, 1)), [0.0], [0.5], 20)
     with pytest.raises(ValueError, match="friction"):
         df.simulate_vacf(wn, 100.0, 0.05, 1.0)
