@@ -21,7 +21,8 @@ from one origin to the next, so the cost per sample is O(N d). The error of D_i 
 batch-means error of the series x_k (:mod:`dsmc_check.statistics`: integrated autocorrelation
 time, :func:`~dsmc_check.statistics.batch_plan`), the way the DSMC dataset's errors are made.
 The VACF curve itself is accumulated from origins every ``L/8`` samples (for plots and as a
-check of the integral).
+check of the integral). Velocities are taken in the centre-of-mass frame (the finite system's
+slowly decaying total momentum would add ``1/(N <m> beta)`` to D; :func:`simulate_vacf`).
 
 Einstein ratio ``E_i = mu_i T_i / D_i^self`` with the mobility of a *tagged* particle of species i,
 not the mobility under a force on the whole species (``kinetic.anisotropic``'s ``mobility`` of a
