@@ -1,0 +1,225 @@
+"""Relaxation in time of anisotropic homogeneous states on Cartesian grids (d = 2).
+
+    relax(scene, t_end, output_times=None, preset="draft", progress=None, initial=None,
+          steady_tol=None) -> xarray.Dataset (method "grid", mode "relax",
+                                               representation "cartesian")
+
+The time-dependent Boltzmann-Fokker-Planck equation of kinetic.anisotropic_relax_rate (per-axis
+bath temperatures, constant forces, docs/physics.md#anisotropy) from the scene's ``[initial]``
+state: Maxwellians at T_i (``temperatures``) or at T_i,k per axis (``axis_temperatures``), with
+drifts u_i (``drift``), or the f2d of an earlier Cartesian output (``from``); default the bath's
+per-axis Maxwellian.
+
+Grids: one fixed Cartesian grid per species for the whole run (no regridding), centred midway
+between the start's drift and the steady drift expected from the closure
+(``anisotropic.start_state``), scaled per axis to the larger of the start's and the expected
+temperature and widened by half the drift change, so that it holds the start and the end. The
+start's tail below f_max x ``tail_depth`` is raised smoothly to that floor
+(ln f = logaddexp(ln f_M, ln f_max + ln tail_depth)): in ln f the collisions would otherwise
+fill a tail from 1e-100 in a log-singular transient.
+
+Integrator: scipy.integrate.BDF (variable order 1-5, adaptive, error-controlled; stiff: the
+collision time ~0.16 against the bath time 1/beta ~ 10) stepped by hand, with the sparse local
+Jacobian of kinetic.anisotropic_relax_rate as ``jac`` (factorised by SuperLU inside scipy).
+Absolute tolerance on ln f per node, ``atol`` where the node carries the moments up to v^6 and
+looser in proportion where it does not (as the radial relaxation, kinetic.relax_state._atol),
+refreshed every step. Mass per species exact by the gauge (and total momentum where its law is
+closed, equal frictions), f > 0 by the exponential. Output times from the dense output;
+Ctrl-C returns what was computed (status 1).
+
+Status: a start at the steady solution stays there (mass and momentum law to round-off), but
+from anisotropic or drifting starts the runs fail within a fraction of a collision time on the
+small grids tried (16 x 16): the nodes at the grid's edge fill by tens of e-folds and the state
+overflows. So ``kinetic relax`` does not dispatch anisotropic scenes here yet.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .anisotropic import PRESETS as STEADY_PRESETS
+from .anisotropic import Driving, driving, start_state
+from .grid.cartesian import CartesianGrid
+from .operators.cartesian_collision import CartesianResolution
+
+__all__ = ["PRESETS", "CartesianRelaxPreset", "relax", "relax_grids"]
+
+
+@dataclass(frozen=True)
+class CartesianRelaxPreset:
+    """Grid points per axis and species, quadrature, half-width in thermal speeds, the
+    integrator's absolute tolerance on ln f, the start's tail floor, tolerance weighting;
+    ``krylov_above``: c nu above which the Newton solves use GMRES
+    (kinetic.anisotropic_relax_linear; off by default: measured not to converge in 20
+    iterations from anisotropic starts)."""
+
+    points: int = 20
+    resolution: CartesianResolution = CartesianResolution()
+    c_max: float = 6.5
+    atol: float = 1e-6
+    tail_depth: float = 1e-22
+    weight_floor: float = 1e-12
+    atol_cap: float = 10.0
+    krylov_above: float = float("inf")
+
+
+PRESETS = {name: CartesianRelaxPreset(points=p.points[0], resolution=p.resolution,
+                                      c_max=p.c_max, atol=atol)
+           for (name, p), atol in zip(STEADY_PRESETS.items(), (1e-5, 1e-6, 1e-7))}
+"""The coarser grid and the quadrature of the steady Cartesian preset of the same name
+(kinetic.anisotropic.PRESETS), and the absolute tolerance on ln f."""
+
+
+@dataclass
+class Start:
+    """Per species: ln f as a callable (x, y) -> values, T_i,k (S, 2) and drift (S, 2)."""
+
+    log_f: list
+    axis_temperatures: np.ndarray
+    drift: np.ndarray
+
+
+def _maxwell_start(scene, Tk, drift) -> Start:
+    S = scene.n_species
+    Tk = np.asarray(Tk, float).reshape(S, 2)
+    drift = np.asarray(drift, float).reshape(S, 2)
+    if not np.all(np.isfinite(Tk) & (Tk > 0)):
+        raise ValueError(f"initial temperatures = {Tk.tolist()}: need positive numbers")
+    fns = []
+    for i in range(S):
+        m, n, T, u = scene.masses[i], scene.densities[i], Tk[i], drift[i]
+        fns.append(lambda x, y, m=m, n=n, T=T, u=u: (
+            np.log(n) + 0.5 * np.log(m / (2 * np.pi * T[0])) + 0.5 * np.log(m / (2 * np.pi * T[1]))
+            - m * (x - u[0]) ** 2 / (2 * T[0]) - m * (y - u[1]) ** 2 / (2 * T[1])))
+    return Start(fns, Tk, drift)
+
+
+def _file_start(scene, ds) -> Start:
+    """The final f2d of a Cartesian output (steady or relax)."""
+    import xarray as xr
+    if not isinstance(ds, xr.Dataset):
+        ds = xr.load_dataset(ds)
+    if "f2d" not in ds or ds.attrs.get("representation") != "cartesian":
+        raise ValueError("initial.from: the file holds no Cartesian f2d(species, node_x, "
+                         "node_y) (an anisotropic grid output is needed)")
+    if ds.sizes["species"] != scene.n_species:
+        raise ValueError(f"initial.from: {ds.sizes['species']} species in the file, "
+                         f"{scene.n_species} in the scene")
+    fns, Tk, drift = [], [], []
+    for i in range(scene.n_species):
+        x, y = np.asarray(ds["v_x"][i], float), np.asarray(ds["v_y"][i], float)
+        h = (x[1] - x[0], y[1] - y[0])
+        N = x.size
+        g = CartesianGrid(N, (0.5 * (x[0] + x[-1]), 0.5 * (y[0] + y[-1])),
+                          (N * h[0] / 13.0, N * h[1] / 13.0), 6.5)
+        u = np.log(np.maximum(np.asarray(ds["f2d"][i], float), 1e-300)) + np.log(
+            scene.densities[i])
+        fns.append(lambda X, Y, g=g, u=u: g.log_f(u, X, Y))
+        mo = g.moments(u, scene.masses[i])
+        Tk.append(mo["temperature_axis"])
+        drift.append(mo["drift"])
+    return Start(fns, np.array(Tk), np.array(drift))
+
+
+def start_of(scene, initial=None) -> Start:
+    """The start from ``initial`` (a kinetic.scene.Initial, a dataset or path) or the scene."""
+    from .scene.initial import Initial
+    ini = scene.initial if initial is None else initial
+    S = scene.n_species
+    Tb = getattr(scene.bath, "axis_temperatures", None)
+    Tb = np.full(2, float(scene.bath_temperature)) if Tb is None else np.asarray(Tb, float)
+    if ini is None:
+        return _maxwell_start(scene, np.tile(Tb, (S, 1)), np.zeros((S, 2)))
+    if not isinstance(ini, Initial):
+        return _file_start(scene, ini)
+    if ini.source is not None:
+        from pathlib import Path
+        return _file_start(scene, Path(ini.source))
+    if ini.axis_temperatures is not None:
+        Tk = np.asarray(ini.axis_temperatures, float)
+    elif ini.temperatures is not None:
+        Tk = np.repeat(np.asarray(ini.temperatures, float)[:, None], 2, axis=1)
+    else:
+        Tk = np.tile(Tb, (S, 1))
+    drift = np.zeros((S, 2)) if ini.drift is None else np.asarray(ini.drift, float)
+    return _maxwell_start(scene, Tk, drift)
+
+
+def relax_grids(scene, drv: Driving, start: Start, p: CartesianRelaxPreset):
+    """Fixed grids that hold the start and the expected end (module docstring)."""
+    if np.any(drv.diffusion > 0):
+        theta_end, drift_end = start_state(scene, drv)
+    else:                       # collisions only (tests): the start's scales
+        theta_end, drift_end = start.axis_temperatures, start.drift
+    theta = np.maximum(start.axis_temperatures, theta_end)
+    centre = 0.5 * (start.drift + drift_end)
+    grids = []
+    for i, m in enumerate(scene.masses):
+        s = np.sqrt(2 * theta[i] / m) + np.abs(start.drift[i] - drift_end[i]) / (2 * p.c_max)
+        grids.append(CartesianGrid(int(p.points), tuple(map(float, centre[i])),
+                                   tuple(map(float, s)), float(p.c_max)))
+        cold = np.sqrt(2 * np.minimum(start.axis_temperatures[i], theta_end[i]) / m)
+        per = cold / grids[-1].h
+        if np.min(per) < 0.75:
+            raise ValueError(f"relax: species {i + 1}'s start and end differ too much for one "
+                             f"fixed grid of {p.points} points per axis ({np.min(per):.2f} nodes "
+                             "per thermal speed of the colder state, need 0.75): raise points")
+    return grids
+
+
+def initial_y(grids, start: Start, p) -> np.ndarray:
+    out = []
+    for g, fn in zip(grids, start.log_f):
+        u = fn(*g.mesh)
+        out.append(np.logaddexp(u, u.max() + np.log(p.tail_depth)).ravel())
+    return np.concatenate(out)
+
+
+def _preset(preset, overrides=None) -> CartesianRelaxPreset:
+    from dataclasses import replace
+    if isinstance(preset, CartesianRelaxPreset):
+        p = preset
+    elif preset in PRESETS:
+        p = PRESETS[preset]
+    else:
+        raise ValueError(f"preset = {preset!r}: allowed are {', '.join(PRESETS)}")
+    return replace(p, **(overrides or {}))
+
+
+def relax(scene, t_end, output_times=None, preset="draft", progress=None, initial=None,
+          steady_tol=None, drv: Driving | None = None):
+    """Relax the anisotropic ``scene`` to ``t_end``; returns the dataset (module docstring).
+
+    ``preset``: a name of :data:`PRESETS` or a CartesianRelaxPreset. ``progress``:
+    callable(t, t_end, temperatures) after every step. ``steady_tol``: stop once
+    max_i |d ln f_i/dt| / nu_i < steady_tol. ``drv``: the bath and forces (default
+    ``anisotropic.driving(scene)``; a Driving with zero friction and diffusion gives collisions
+    alone, for short runs: the gas then cools off the fixed grid)."""
+    from threadpoolctl import threadpool_limits
+
+    from .anisotropic_relax_loop import integrate
+
+    if scene.spatial:
+        raise ValueError("relax: spatial scenes need positions (DSMC only)")
+    if not (np.isfinite(t_end) and t_end > 0):
+        raise ValueError(f"t_end = {t_end!r}: need a positive finite time")
+    if drv is None and scene.bath.recipe == "none":
+        raise ValueError("relax: bath.recipe = 'none' on the Cartesian grids (anisotropic "
+                         "scene): no cooling frame there, the gas would cool off the fixed "
+                         "grid; give the scene a bath")
+    drv = drv if drv is not None else driving(scene)
+    p = _preset(preset)
+    if output_times is None:
+        out = np.linspace(0.0, float(t_end), 101)
+    else:
+        out = np.unique(np.asarray(output_times, float).ravel())
+        if out.size == 0 or out[0] < 0 or out[-1] > t_end or not np.all(np.isfinite(out)):
+            raise ValueError(f"output_times: need finite times in [0, t_end = {t_end:g}]")
+    t0 = time.perf_counter()
+    start = start_of(scene, initial)
+    grids = relax_grids(scene, drv, start, p)
+    with threadpool_limits(limits=1, user_api="blas"):
+        return integrate(scene, drv, grids, initial_y(grids, start, p), float(t_end), out, p,
+                         preset, progress, steady_tol, t0)
