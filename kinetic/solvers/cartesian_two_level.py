@@ -18,7 +18,11 @@ integral operator K does. M^-1 by the Woodbury identity,
 one sparse solve per application plus dense products of the coarse size. Without a coarse
 grid (``coarse=None``) K is formed on the solve's own grid and M = L + K is factorised densely
 (small grids: the pipeline's sizing and first levels). K_c is formed once per solve from the
-start (``refresh`` forces a new one at every Newton step).
+start (``refresh`` forces a new one at every Newton step). With ``freeze`` (the default on a
+coarse grid) the whole preconditioner of the first Newton step (L, Z, S and the Woodbury
+matrix) is kept for the later steps of the same pseudo-time shift: the steps from a
+transferred start change the Jacobian little, and forming Z = L^-1 P (one sparse solve per
+coarse node and species) costs as much as one or two operator calls at N = 64.
 """
 from __future__ import annotations
 
@@ -37,11 +41,14 @@ class TwoLevelProblem(Problem):
     """``Problem`` with the two-level preconditioner; ``coarse`` = (grids, op, fps) of the
     coarse level (same centres, scales and c_max) or None (dense J on the own grid)."""
 
-    def __init__(self, scene, grids, op, fps, coarse=None, refresh=None):
-        super().__init__(scene, grids, op, fps)
+    def __init__(self, scene, grids, op, fps, coarse=None, refresh=None, freeze=None,
+                 source=None):
+        super().__init__(scene, grids, op, fps, source=source)
         self.scene = scene
         self.coarse = None if coarse is None else Problem(scene, *coarse)
         self.refresh = (coarse is None) if refresh is None else bool(refresh)
+        self.freeze = (coarse is not None) if freeze is None else bool(freeze)
+        self._frozen = None      # (shift, LinearOperator) of the first Newton step
         self.K = None
         self.setup_calls = 0     # coarse-level operator calls (of the coarse size)
 
@@ -65,6 +72,14 @@ class TwoLevelProblem(Problem):
         return nonlocal_jacobian(cp, uc, gain, nu)
 
     def preconditioner(self, x, aux, shift=0.0):
+        if self.freeze and self._frozen is not None and self._frozen[0] == shift:
+            return self._frozen[1]
+        M = self._build(x, aux, shift)
+        if self.freeze:
+            self._frozen = (shift, M)
+        return M
+
+    def _build(self, x, aux, shift):
         u = self.split(x)
         if self.K is None or self.refresh:
             self.K = self._coarse_K(u, aux)

@@ -102,9 +102,9 @@ def solve_64(sc, tol=1e-5):
     a2 = np.array([m["a2"] for m in s.moments])
     Tr, a2r = ref.temperature.values, ref.a2.values
     print(f"T_i = {np.round(T, 7)} vs radial fine {np.round(Tr, 7)}: relative error "
-          f"{np.array2string((T - Tr) / Tr, formatter={"float": "{:.1e}".format})}")
+          f"{np.array2string((T - Tr) / Tr, formatter={'float': '{:.1e}'.format})}")
     print(f"a2 = {np.round(a2, 6)} vs radial fine {np.round(a2r, 6)}: error "
-          f"{np.array2string(a2 - a2r, formatter={"float": "{:.1e}".format})}")
+          f"{np.array2string(a2 - a2r, formatter={'float': '{:.1e}'.format})}")
 
 if __name__ == "__main__":
     if "--solve-only" in sys.argv:
