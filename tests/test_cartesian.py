@@ -266,3 +266,31 @@ def test_nonlocal_jacobian_matches_finite_differences():
         e[k] = 1e-6
         J[:, k] = (pb.residual(x + e)[0] - pb.residual(x - e)[0]) / 2e-6
     assert np.linalg.norm(A - J) < 0.02 * np.linalg.norm(J)
+
+
+def test_quadrature_defect_turns_the_cheap_residual_into_the_accurate_one():
+    """The defect source (``operators.cartesian_defect``): at the state where it was measured
+    the cheap residual plus the defect is the accurate residual (to round-off), and carried to
+    a finer grid of the same extent it reproduces a quadratic function of velocity exactly
+    (the interpolant's property; a transposed axis or a shifted node would break it)."""
+    from kinetic.operators.cartesian_defect import carry_defect, quadrature_defect
+
+    sc = load_scene("paper_default")
+    drv = driving(sc)
+    theta = np.array([[0.15, 0.13], [0.3, 0.28]])
+    cheap = build(sc, drv, theta, np.zeros((2, 2)), 10, 6.0, TINY)
+    accurate = build(sc, drv, theta, np.zeros((2, 2)), 10, 6.0,
+                     CartesianResolution(3, 1.0, 5.0, 10, 3))
+    pa, pc = Problem(sc, *accurate), Problem(sc, *cheap)
+    u = [g.maxwellian_log(sc.densities[i], sc.masses[i], 1.1 * theta[i])
+         for i, g in enumerate(cheap[0])]
+    d = quadrature_defect(pa, pc, u)
+    assert max(np.abs(x).max() for x in d) > 1e-4        # the two quadratures differ
+    x = np.concatenate([a.ravel() for a in u])
+    corrected = Problem(sc, *cheap, source=d)
+    assert np.allclose(corrected.residual(x)[0], pa.residual(x)[0], rtol=0, atol=1e-12)
+    fine = build(sc, drv, theta, np.zeros((2, 2)), 16, 6.0, TINY)[0]
+    quad = [lambda X, Y: 0.3 + X - 2 * Y + X * Y - 0.5 * Y * Y] * 2
+    out = carry_defect(cheap[0], [q(*g.mesh) for q, g in zip(quad, cheap[0])], fine)
+    for q, g, o in zip(quad, fine, out):
+        assert np.allclose(o, q(*g.mesh), atol=1e-10)

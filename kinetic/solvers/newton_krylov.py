@@ -31,11 +31,14 @@ class NKResult:
 class Problem:
     """Residual of the discrete steady equations on given grids and operators."""
 
-    def __init__(self, scene, grids, op, fps):
+    def __init__(self, scene, grids, op, fps, source=None):
         self.grids, self.op, self.fps = grids, op, fps
         self.n = scene.densities
         self.sizes = [g.points ** 2 for g in grids]
         self.off = np.concatenate([[0], np.cumsum(self.sizes)])
+        # fixed term added to the residual (a quadrature defect, ``operators.cartesian_defect``)
+        self.source = None if source is None else np.concatenate(
+            [np.asarray(d, float).ravel() for d in source])
 
     def split(self, x):
         return [x[self.off[i]:self.off[i + 1]].reshape(g.points, g.points)
@@ -49,7 +52,8 @@ class Problem:
             f = np.exp(ui)
             mass = (self.grids[i].weight * f.sum() - self.n[i]) / self.n[i]
             R.append(((Q[i] + self.fps[i].evaluate(ui)) / (nu[i] * f) + mass).ravel())
-        return np.concatenate(R), (nu, gain)
+        R = np.concatenate(R)
+        return (R if self.source is None else R + self.source), (nu, gain)
 
     def preconditioner(self, x, aux, shift=0.0):
         nu, gain = aux

@@ -1,13 +1,16 @@
 """Cost of one Cartesian collision-operator call against the grid size and the quadrature size.
 
     NUMBA_NUM_THREADS=1 python tests/benchmarks/cartesian_operator_cost.py [--quick | --solve-only]
+        [--draft-pipeline]
 
 Binary mixture ``paper_default`` (4 ordered pairs), Maxwellians at the closure temperatures.
 Prints per setting: nodes per species, gain samples per node and pair, CPU time per call
 (median of repeats; CPU time, not wall time, because the machine may be shared), and the cost
 per sample. Then the binary mixture solved at 64 x 64 per species (``solve_64``): operator
 calls, Newton and GMRES iterations and CPU time per stage, the total, and T_i and a2 against
-the radial solver's fine preset (``--solve-only``: that part alone).
+the radial solver's fine preset (``--solve-only``: that part alone; the quick quadrature
+with the 32 x 32 quadrature defect, or with ``--draft-pipeline`` the draft quadrature at both
+levels).
 """
 import sys
 import time
@@ -68,13 +71,17 @@ def main(quick=False):
     solve_64(sc)
 
 
-def solve_64(sc, tol=1e-5):
-    """Binary mixture at 64 x 64 per species (draft quadrature): sizing solve (16 x 16,
-    c_max 5, quick quadrature, tol 1e-3) -> 32 x 32 -> 64 x 64, the two-level preconditioner
-    (16 x 16 coarse grid); T_i and a2 against the radial solver's fine preset."""
+def solve_64(sc, pipeline="defect"):
+    """Binary mixture at 64 x 64 per species. ``pipeline = "defect"``: sizing solve (16 x 16,
+    c_max 5, quick quadrature, tol 1e-3) -> 32 x 32 with the quick quadrature -> its
+    quadrature defect against the accurate quadrature (4, 1.0, 5, 16, 5) on 32 x 32 (one
+    call each) -> 64 x 64 with the quick quadrature plus the carried defect
+    (``operators.cartesian_defect``). ``"draft"``: sizing -> 32 x 32 -> 64 x 64 with the draft
+    quadrature (tol 1e-5, the pipeline before). Two-level preconditioner (16 x 16 coarse
+    grid). T_i and a2 against the radial solver's fine preset."""
     from kinetic.methods.grid import solve as radial_solve
+    from kinetic.operators.cartesian_defect import defect_corrected
 
-    res = an.PRESETS["draft"].resolution
     drv = an.driving(sc)
     rows = []
     t0 = time.process_time()
@@ -84,16 +91,25 @@ def solve_64(sc, tol=1e-5):
     rows.append(("sizing 16^2", s, time.process_time() - t0))
     theta = np.array([m["temperature_axis"] for m in s.moments])
     drift = np.array([m["drift"] for m in s.moments])
-    for N in (32, 64):
-        t1 = time.process_time()
-        s = an.solve_on(sc, drv, theta, drift, N, 6.5, res, an.transfer_start(s), tol,
-                        coarse_points=16)
-        rows.append((f"{N}^2", s, time.process_time() - t1))
+    if pipeline == "defect":
+        more, s = defect_corrected(sc, drv, theta, drift, an.transfer_start(s),
+                                   an.PRESETS["quick"].resolution, ACCURATE)
+        rows += more
+    else:
+        for N in (32, 64):
+            t1 = time.process_time()
+            s = an.solve_on(sc, drv, theta, drift, N, 6.5, an.PRESETS["draft"].resolution,
+                            an.transfer_start(s), 1e-5, coarse_points=16)
+            rows.append((f"{N}^2", s, time.process_time() - t1))
     total = time.process_time() - t0
-    print(f"| stage | operator calls | Newton | GMRES | CPU s | max residual |")
+    print(f"pipeline {pipeline}")
+    print("| stage | operator calls | Newton | GMRES | CPU s | max residual |")
     print("|---|---|---|---|---|---|")
-    for name, s, t in rows:
-        r = s.result
+    for name, st, t in rows:
+        if st is None:
+            print(f"| {name} | 2 (one per quadrature) | | | {t:.1f} | |")
+            continue
+        r = st.result
         print(f"| {name} | {r.operator_calls} | {r.newton_steps} | {r.linear_iterations} | "
               f"{t:.1f} | {r.residual:.1e} |")
     print(f"total CPU time of the 64^2 binary-mixture solve: {total:.1f} s")
@@ -101,13 +117,21 @@ def solve_64(sc, tol=1e-5):
     T = np.array([m["temperature"] for m in s.moments])
     a2 = np.array([m["a2"] for m in s.moments])
     Tr, a2r = ref.temperature.values, ref.a2.values
+    fmt = {"float": "{:.1e}".format}
     print(f"T_i = {np.round(T, 7)} vs radial fine {np.round(Tr, 7)}: relative error "
-          f"{np.array2string((T - Tr) / Tr, formatter={'float': '{:.1e}'.format})}")
+          f"{np.array2string((T - Tr) / Tr, formatter=fmt)}")
     print(f"a2 = {np.round(a2, 6)} vs radial fine {np.round(a2r, 6)}: error "
-          f"{np.array2string(a2 - a2r, formatter={'float': '{:.1e}'.format})}")
+          f"{np.array2string(a2 - a2r, formatter=fmt)}")
+
+
+ACCURATE = CartesianResolution(4, 1.0, 5.0, 16, 5)
+"""Quadrature of the defect: within 1e-5 in T_i of (8, 1.0, 6, 32, 7) at 32 x 32 on
+paper_default (partner points per thermal speed and impact points dominate)."""
+
 
 if __name__ == "__main__":
     if "--solve-only" in sys.argv:
-        solve_64(load_scene("paper_default"))
+        solve_64(load_scene("paper_default"),
+                 "draft" if "--draft-pipeline" in sys.argv else "defect")
     else:
         main(quick="--quick" in sys.argv)
