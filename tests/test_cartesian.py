@@ -294,3 +294,31 @@ def test_quadrature_defect_turns_the_cheap_residual_into_the_accurate_one():
     out = carry_defect(cheap[0], [q(*g.mesh) for q, g in zip(quad, cheap[0])], fine)
     for q, g, o in zip(quad, fine, out):
         assert np.allclose(o, q(*g.mesh), atol=1e-10)
+
+
+def test_preconditioned_richardson_reaches_the_newton_solution():
+    """x <- x - M^-1 R(x) with the dense two-level preconditioner (M = L + K, the Jacobian
+    but for the corrections' second-order terms) from a perturbed steady state converges to
+    the Newton-Krylov solution; the residual falls at every iteration."""
+    from kinetic.anisotropic import maxwellian_start
+    from kinetic.solvers.cartesian_two_level import TwoLevelProblem
+    from kinetic.solvers.newton_krylov import newton_krylov, preconditioned_richardson
+
+    sc = load_scene("paper_default")
+    drv = driving(sc)
+    theta = np.array([[0.14, 0.14], [0.29, 0.29]])
+    grids, op, fps = build(sc, drv, theta, np.zeros((2, 2)), 12, 5.0, TINY)
+    ref = newton_krylov(Problem(sc, grids, op, fps), maxwellian_start(sc, theta,
+                        np.zeros((2, 2)))(grids), tol=1e-9)
+    assert ref.converged
+    # a smooth perturbation (1 % in temperature, a small skew): tail noise would make the
+    # relative residual of the bath term huge
+    u0 = [u + 0.01 * ((g.mesh[0] / g.thermal_speed[0]) ** 2
+                      + 0.3 * g.mesh[1] / g.thermal_speed[1]) for u, g in zip(ref.u, grids)]
+    seen = []
+    r = preconditioned_richardson(TwoLevelProblem(sc, grids, op, fps), u0, tol=1e-8,
+                                  max_iter=30, progress=lambda k, res: seen.append(res))
+    assert r.converged, r.message
+    assert np.all(np.diff(seen) < 0)
+    for a, b in zip(r.u, ref.u):
+        assert np.abs(a - b).max() < 1e-6

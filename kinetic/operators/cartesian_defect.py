@@ -26,11 +26,14 @@ __all__ = ["quadrature_defect", "carry_defect"]
 
 def quadrature_defect(accurate, cheap, u) -> list:
     """d = R_a(u) - R_c(u) per species ((N, N) arrays): ``accurate`` and ``cheap`` are
-    ``newton_krylov.Problem`` on the same grids, ``u`` ln f (list of (N, N) arrays)."""
+    ``newton_krylov.Problem`` on the same grids (a source of either left out), ``u`` ln f
+    (list of (N, N) arrays)."""
     x = np.concatenate([np.asarray(ui, float).ravel() for ui in u])
-    Ra, _ = accurate.residual(x)
-    Rc, _ = cheap.residual(x)
-    return accurate.split(Ra - Rc)
+    d = accurate.residual(x)[0] - cheap.residual(x)[0]
+    for pb, sign in ((accurate, -1.0), (cheap, 1.0)):
+        if pb.source is not None:
+            d = d + sign * pb.source
+    return accurate.split(d)
 
 
 def carry_defect(grids_from, defect, grids_to) -> list:
@@ -45,33 +48,76 @@ def carry_defect(grids_from, defect, grids_to) -> list:
 
 
 def defect_corrected(scene, drv, theta, drift, start, cheap, accurate, points=(32, 64),
-                     c_max=6.5, tol=(1e-5, 3e-5), coarse_points=16, timer=None):
+                     c_max=6.5, tol=(1e-4, 3e-5), coarse_points=16, max_newton=(30, 10),
+                     defect_at_start=False, resolve=True, richardson=True, timer=None):
     """Steady state on ``points[1]`` with the ``cheap`` quadrature and the defect of ``cheap``
-    against ``accurate`` measured on ``points[0]``: solve (points[0], cheap) from ``start`` (a
-    callable grid_list -> ln f, as in ``anisotropic.solve_on``), d = R_a - R_c at that
-    solution, solve (points[1], cheap) with I d as source. Returns the list of
-    (stage name, ``anisotropic.Solution`` or None, CPU seconds by ``timer``) and the final
-    Solution."""
+    against ``accurate`` measured on ``points[0]`` (grids of ``anisotropic.build``, the
+    two-level preconditioner on ``coarse_points``): solve R_c (+ d_0) = 0 on points[0] from
+    ``start`` (a callable grid_list -> ln f, as in ``anisotropic.solve_on``; d_0 = R_a - R_c at
+    the start with ``defect_at_start``, else no d_0), d = R_a - R_c at that solution, solve
+    R_c + I d = 0 on points[1] from its interpolant (with ``resolve``: from the solution of
+    R_c + d = 0 on points[0], a start closer to the fine solution), by Newton-Krylov or with
+    ``richardson`` by ``newton_krylov.preconditioned_richardson`` (at most max_newton[1]
+    iterations).
+
+    Measured on paper_default (quick against (4, 1.0, 5, 16, 5), the defaults): 32^2 7 + 6
+    calls, defect 2 calls, 64^2 4 calls (3 Richardson iterations from a residual of 5e-4);
+    Newton-Krylov at 64^2 from the uncorrected start took 6. Error model: the result's
+    quadrature error is e_t + c dX, e_t the grid dependence of the defect (its change from
+    points[0] to points[1], -1.1e-4 in T_1), dX the error of the state where d was taken and
+    c = 0.05 (the defect depends on the state weakly). Returns the list of (stage name,
+    ``anisotropic.Solution`` or None, CPU seconds by ``timer``), the coarse-level Solution and
+    the fine-level Solution."""
     import time
 
     from .. import anisotropic as an
-    from ..solvers.newton_krylov import Problem
+    from ..solvers.cartesian_two_level import TwoLevelProblem
+    from ..solvers.newton_krylov import Problem, newton_krylov, preconditioned_richardson
 
     timer = timer or time.process_time
     M, N = (int(x) for x in points)
     rows = []
     t = timer()
-    sm = an.solve_on(scene, drv, theta, drift, M, c_max, cheap, start, tol[0],
-                     coarse_points=coarse_points)
-    rows.append((f"{M}^2 cheap", sm, timer() - t))
-    t = timer()
+    grids, op, fps = an.build(scene, drv, theta, drift, M, c_max, cheap)
+    pc = TwoLevelProblem(scene, grids, op, fps,
+                         coarse=an.build(scene, drv, theta, drift, coarse_points, c_max, cheap))
     pa = Problem(scene, *an.build(scene, drv, theta, drift, M, c_max, accurate))
-    pc = Problem(scene, *an.build(scene, drv, theta, drift, M, c_max, cheap))
-    d = quadrature_defect(pa, pc, sm.u)
-    rows.append((f"defect {M}^2", None, timer() - t))
+    u = start(grids)
+    if defect_at_start:
+        d = quadrature_defect(pa, pc, u)
+        pc.source = np.concatenate([x.ravel() for x in d])
+        rows.append((f"defect {M}^2 at the start", None, timer() - t))
+        t = timer()
+    r = newton_krylov(pc, u, tol=tol[0], max_newton=max_newton[0])
+    sm = an.Solution(grids, r.u, r, [g.moments(ui, m) for g, ui, m
+                                     in zip(grids, r.u, scene.masses)])
+    rows.append((f"{M}^2 cheap" + (" + defect" if defect_at_start else ""), sm, timer() - t))
     t = timer()
-    sn = an.solve_on(scene, drv, theta, drift, N, c_max, cheap, an.transfer_start(sm), tol[1],
-                     coarse_points=coarse_points,
-                     source=lambda grids: carry_defect(sm.grids, d, grids))
+    d = quadrature_defect(pa, pc, r.u)
+    rows.append((f"defect {M}^2", None, timer() - t))
+    if resolve:
+        # the coarse level of the corrected equations (the preconditioner is kept: a constant
+        # source leaves the Jacobian unchanged): a start for points[1] with ~10x smaller
+        # residual
+        t = timer()
+        pc.source = np.concatenate([x.ravel() for x in d])
+        r = newton_krylov(pc, r.u, tol=tol[0], max_newton=max_newton[0])
+        sm = an.Solution(grids, r.u, r, [g.moments(ui, m) for g, ui, m
+                                         in zip(grids, r.u, scene.masses)])
+        rows.append((f"{M}^2 cheap + defect", sm, timer() - t))
+    t = timer()
+    if richardson:
+        gn, opn, fpn = an.build(scene, drv, theta, drift, N, c_max, cheap)
+        pn = TwoLevelProblem(scene, gn, opn, fpn, source=carry_defect(sm.grids, d, gn),
+                             coarse=an.build(scene, drv, theta, drift, coarse_points, c_max,
+                                             cheap))
+        r = preconditioned_richardson(pn, an.transfer_start(sm)(gn), tol=tol[1],
+                                      max_iter=max_newton[1])
+        sn = an.Solution(gn, r.u, r, [g.moments(ui, m) for g, ui, m
+                                      in zip(gn, r.u, scene.masses)])
+    else:
+        sn = an.solve_on(scene, drv, theta, drift, N, c_max, cheap, an.transfer_start(sm),
+                         tol[1], coarse_points=coarse_points, max_newton=max_newton[1],
+                         source=lambda grids: carry_defect(sm.grids, d, grids))
     rows.append((f"{N}^2 cheap + defect", sn, timer() - t))
-    return rows, sn
+    return rows, sm, sn

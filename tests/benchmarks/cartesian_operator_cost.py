@@ -73,12 +73,13 @@ def main(quick=False):
 
 def solve_64(sc, pipeline="defect"):
     """Binary mixture at 64 x 64 per species. ``pipeline = "defect"``: sizing solve (16 x 16,
-    c_max 5, quick quadrature, tol 1e-3) -> 32 x 32 with the quick quadrature -> its
-    quadrature defect against the accurate quadrature (4, 1.0, 5, 16, 5) on 32 x 32 (one
-    call each) -> 64 x 64 with the quick quadrature plus the carried defect
-    (``operators.cartesian_defect``). ``"draft"``: sizing -> 32 x 32 -> 64 x 64 with the draft
-    quadrature (tol 1e-5, the pipeline before). Two-level preconditioner (16 x 16 coarse
-    grid). T_i and a2 against the radial solver's fine preset."""
+    c_max 5, quick quadrature, tol 1e-2) -> 32 x 32 with the quick quadrature (tol 1e-4) ->
+    its quadrature defect against the accurate quadrature (4, 1.0, 5, 16, 5) on 32 x 32 (one
+    call each) -> 32 x 32 with quick + defect -> 64 x 64 with the quick quadrature plus the
+    carried defect by preconditioned Richardson to 3e-5 (``operators.cartesian_defect``).
+    ``"draft"``: sizing (tol 1e-3) -> 32 x 32 -> 64 x 64 with the draft quadrature (Newton-
+    Krylov to 1e-5, the pipeline before). Two-level preconditioner (16 x 16 coarse grid).
+    T_i and a2 against the radial solver's fine preset."""
     from kinetic.methods.grid import solve as radial_solve
     from kinetic.operators.cartesian_defect import defect_corrected
 
@@ -86,14 +87,15 @@ def solve_64(sc, pipeline="defect"):
     rows = []
     t0 = time.process_time()
     theta, drift = an.start_state(sc, drv)
+    # the sizing solve only places the grids: tol 1e-2 (the draft pipeline's 1e-3: 24 calls)
     s = an.solve_on(sc, drv, theta, drift, 16, 5.0, an.PRESETS["quick"].resolution,
-                    an.maxwellian_start(sc, theta, drift), 1e-3)
+                    an.maxwellian_start(sc, theta, drift), 1e-2 if pipeline == "defect" else 1e-3)
     rows.append(("sizing 16^2", s, time.process_time() - t0))
     theta = np.array([m["temperature_axis"] for m in s.moments])
     drift = np.array([m["drift"] for m in s.moments])
     if pipeline == "defect":
-        more, s = defect_corrected(sc, drv, theta, drift, an.transfer_start(s),
-                                   an.PRESETS["quick"].resolution, ACCURATE)
+        more, _, s = defect_corrected(sc, drv, theta, drift, an.transfer_start(s),
+                                      an.PRESETS["quick"].resolution, ACCURATE)
         rows += more
     else:
         for N in (32, 64):
@@ -107,11 +109,11 @@ def solve_64(sc, pipeline="defect"):
     print("|---|---|---|---|---|---|")
     for name, st, t in rows:
         if st is None:
-            print(f"| {name} | 2 (one per quadrature) | | | {t:.1f} | |")
+            print(f"| {name} | 2 (one per quadrature) | | | {t:.2f} | |")
             continue
         r = st.result
         print(f"| {name} | {r.operator_calls} | {r.newton_steps} | {r.linear_iterations} | "
-              f"{t:.1f} | {r.residual:.1e} |")
+              f"{t:.2f} | {r.residual:.1e} |")
     print(f"total CPU time of the 64^2 binary-mixture solve: {total:.1f} s")
     ref = radial_solve(sc, "fine")
     T = np.array([m["temperature"] for m in s.moments])
