@@ -48,7 +48,7 @@ def carry_defect(grids_from, defect, grids_to) -> list:
 
 
 def defect_corrected(scene, drv, theta, drift, start, cheap, accurate, points=(32, 64),
-                     c_max=6.5, tol=(1e-4, 3e-5), coarse_points=16, max_newton=(30, 10),
+                     c_max=6.5, tol=(1e-4, 3e-5), coarse_points=12, max_newton=(30, 10),
                      defect_at_start=False, resolve=True, richardson=True, timer=None):
     """Steady state on ``points[1]`` with the ``cheap`` quadrature and the defect of ``cheap``
     against ``accurate`` measured on ``points[0]`` (grids of ``anisotropic.build``, the
@@ -110,7 +110,7 @@ def defect_corrected(scene, drv, theta, drift, start, cheap, accurate, points=(3
         gn, opn, fpn = an.build(scene, drv, theta, drift, N, c_max, cheap)
         pn = TwoLevelProblem(scene, gn, opn, fpn, source=carry_defect(sm.grids, d, gn),
                              coarse=an.build(scene, drv, theta, drift, coarse_points, c_max,
-                                             cheap))
+                                             cheap), K=pc.K)
         r = preconditioned_richardson(pn, an.transfer_start(sm)(gn), tol=tol[1],
                                       max_iter=max_newton[1])
         sn = an.Solution(gn, r.u, r, [g.moments(ui, m) for g, ui, m

@@ -39,17 +39,19 @@ __all__ = ["TwoLevelProblem"]
 
 class TwoLevelProblem(Problem):
     """``Problem`` with the two-level preconditioner; ``coarse`` = (grids, op, fps) of the
-    coarse level (same centres, scales and c_max) or None (dense J on the own grid)."""
+    coarse level (same centres, scales and c_max) or None (dense J on the own grid). ``K``:
+    the coarse nonlocal Jacobian if already formed (by a solve on another fine grid with the
+    same coarse grid and a nearby state), so that it is not formed again."""
 
     def __init__(self, scene, grids, op, fps, coarse=None, refresh=None, freeze=None,
-                 source=None):
+                 source=None, K=None):
         super().__init__(scene, grids, op, fps, source=source)
         self.scene = scene
         self.coarse = None if coarse is None else Problem(scene, *coarse)
         self.refresh = (coarse is None) if refresh is None else bool(refresh)
         self.freeze = (coarse is not None) if freeze is None else bool(freeze)
         self._frozen = None      # (shift, LinearOperator) of the first Newton step
-        self.K = None
+        self.K = K               # given: another level's, on the same coarse grid
         self.setup_calls = 0     # coarse-level operator calls (of the coarse size)
 
     def _local(self, u, aux, shift):
