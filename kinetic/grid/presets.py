@@ -65,11 +65,14 @@ class Preset:
 #: halves the quadrature error; the identity residual enters at face value (weight 1); quick's
 #: quadrature part, not measured, is taken as half its grid part.  The residual limit is the
 #: identity residual the preset's accuracy allows (the residuals run ~3-10x the values' errors).
-#: Fine's 3-D quadrature is chosen by need (tests/benchmarks/fine_cost_3d.py): on one fixed grid
-#: of ``spheres_3d``, against partner 12, angles 32, impact 16, azimuths 20, the errors of one
-#: size lowered at a time are: partner 6 4e-7, azimuths 10 4e-7 and 12 7e-8, angles 16 2e-8,
-#: impact 6 3e-8 (T_i, a2, T_1/T_2), so (6, 16, 6, 12) has the error of the 2-D rule
-#: (6, 24, 10, 12) in 3-D (the partner rule's) at 0.40 of its cost per evaluation.
+#: ``resolution_3d`` (a 3-D rule of its own) is unset in every preset.  Measured candidate for
+#: fine (tests/benchmarks/fine_cost_3d.py --fine-3d 6,16,6,12): on one fixed grid of
+#: ``spheres_3d`` against partner 12, angles 32, impact 16, azimuths 20 the errors of one size
+#: lowered at a time are partner 6 4e-7, azimuths 10 4e-7 and 12 7e-8, angles 16 2e-8, impact 6
+#: 3e-8, and (6, 16, 6, 12) cuts fine/standard from 10.9x to 4.8x (``spheres_3d``) and 12.6x to
+#: 5.4x (3-D mixture) with the error of the 2-D rule there; but on a held-out strongly inelastic
+#: 3-D scene (alpha 0.1, white noise, weak bath) its errors (5e-6 to 8e-5) are those of standard,
+#: 100x those of (6, 24, 10, 12), so fine keeps one rule in both dimensions.
 PRESETS = {
     "quick": Preset(points=(12, 16), resolution=Resolution(4, 7.0, 8, 4, 6), tol=1e-8,
                     sizing_points=0, quadrature_check=False, residual_limit=1e-2,
@@ -82,7 +85,6 @@ PRESETS = {
                        sizing_points=24, residual_limit=1e-3,
                        grid_safety=3.0, quadrature_safety=2.0, residual_weight=1.0),
     "fine": Preset(points=(48, 96), resolution=Resolution(6, 7.0, 24, 10, 12), tol=1e-11,
-                   resolution_3d=Resolution(6, 7.0, 16, 6, 12),
                    sizing_points=32, residual_limit=1e-4,
                    grid_safety=3.0, quadrature_safety=2.0, residual_weight=1.0),
 }

@@ -2,20 +2,20 @@
 (a script; issue 17's goal: fine at most 6x standard).
 
     NUMBA_NUM_THREADS=1 NUMBA_CACHE_DIR=/tmp/nbcache python tests/benchmarks/fine_cost_3d.py
-        [--repeats 3] [--scenes NAME,...] [--held-out NAME,...] [--no-accuracy] [--no-before]
-        [--json OUT.json]
+        [--repeats 3] [--scenes NAME,...] [--held-out NAME,...] [--no-accuracy]
+        [--fine-3d PARTNER,ANGLES,IMPACT,AZIMUTHS] [--json OUT.json]
 
 Cost, in one warm process (one numba thread unless NUMBA_NUM_THREADS says otherwise): for every
 3-D built-in scene (``kinetic scenes``) and the 3-D mixture of issue 17's table (``mix3d``: masses
 1 and 4, diameters 1 and 2, restitution matrix [[0.9, 0.8], [0.8, 0.7]], recipe 2, beta = 0.1),
-the ``standard`` and ``fine`` presets and, unless ``--no-before``, ``fine`` with the 3-D
-quadrature it had before (``EARLIER_FINE``: partner 6, angles 24, impact 10, azimuths 12):
+the ``standard`` and ``fine`` presets and, with ``--fine-3d``, ``fine`` with a candidate 3-D
+quadrature (partner, angles, impact, azimuths; e.g. 6,16,6,12):
 operator evaluations and CPU time (``time.process_time``, the median of ``--repeats`` solves after
 a warm-up solve) and the ratio to standard measured in the same run.
 
 Accuracy: each fine setting, and standard, against a reference with the same grids (the fine
-preset's points (48, 96)) and every quadrature size doubled from fine's 3-D rule (``REFERENCE``:
-partner 12, angles 32, impact 16, azimuths 20, each larger than the earlier fine rule too), on the
+preset's points (48, 96)) and a much finer quadrature (``REFERENCE``: partner 12, angles 32,
+impact 16, azimuths 20; every size above fine's 6, 24, 10, 12, and the double of 6,16,8,10), on the
 scenes above and on held-out 3-D scenes of the calibration suite (``--held-out``; design points of
 ``tests/benchmarks/error_calibration.py``, never used to choose the quadrature).  Sharing the
 grids, the reference sees fine's quadrature error; fine's grid part (two-grid change of the
@@ -42,9 +42,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 
 QUANTITIES = ("temperature", "temperature_ratio", "a2", "a3")
-#: fine's 3-D quadrature before it was chosen by need (the 2-D rule of the fine preset)
-EARLIER_FINE = {"partner": 6, "angles": 24, "impact": 10, "azimuths": 12}
-#: the reference: fine's grids, every 3-D quadrature size of fine doubled, no check of its own
+#: the reference: fine's grids, a much finer quadrature, no quadrature check of its own
 REFERENCE = {"partner": 12, "angles": 32, "impact": 16, "azimuths": 20,
              "quadrature_check": False}
 #: issue 17's 3-D mixture (README speed table)
@@ -89,11 +87,20 @@ def held_out_scenes(names) -> dict:
     return {n: point_scene(pts[n]) for n in names}
 
 
-def settings(before: bool) -> dict:
-    """{label: (preset, options)} of the timed settings."""
+def settings(candidate) -> dict:
+    """{label: (preset, options)} of the timed settings; ``candidate``: None or the string
+    "partner,angles,impact,azimuths" of a candidate 3-D rule for fine."""
     out = {"standard": ("standard", {}), "fine": ("fine", {})}
-    if before:
-        out["fine (before)"] = ("fine", dict(EARLIER_FINE))
+    if candidate:
+        try:
+            sizes = [int(x) for x in candidate.split(",")]
+        except ValueError:
+            sizes = []
+        if len(sizes) != 4 or min(sizes) < 1:
+            raise SystemExit(f"--fine-3d = {candidate!r}: need four positive integers "
+                             "partner,angles,impact,azimuths")
+        keys = ("partner", "angles", "impact", "azimuths")
+        out[f"fine ({candidate})"] = ("fine", dict(zip(keys, sizes)))
     return out
 
 
@@ -169,28 +176,28 @@ def accuracy(scenes, datasets) -> dict:
     for name, sc in scenes.items():
         ref, cpu = solve(sc, "fine", dict(REFERENCE))
         out[name] = {"reference_cpu": cpu, "reference_status": int(ref["status"])}
-        print(f"  {name:<44} reference CPU {cpu:7.1f} s, status {int(ref['status'])}",
+        print(f"| {name} | reference: CPU {cpu:.1f} s, status {int(ref['status'])} | | | | | |",
               flush=True)
         for label, ds in datasets[name].items():
-            out[name][label] = compare(ds, ref)
+            out[name][label] = c = compare(ds, ref)
+            for k, (true, rep, qp) in c["quantities"].items():
+                print(f"| {name} | {label} | {k} | {true:.2e} | {rep:.2e} | {qp:.2e} | "
+                      f"{true / rep:.3f} |", flush=True)
     return out
 
 
 def print_accuracy(acc) -> None:
-    print("\n| scene | setting | quantity | true error | reported error | F_q x quadrature part |"
-          " true / reported |\n|---|---|---|---|---|---|---|")
+    """Coverage per setting over all scenes (the rows were printed as the scenes finished)."""
     totals = {}
-    for name, row in acc.items():
+    for row in acc.values():
         for label, c in row.items():
             if not isinstance(c, dict):
                 continue
             t = totals.setdefault(label, [0, 0, 0.0])
             t[0] += c["covered"]
             t[1] += c["n"]
-            for k, (true, rep, qp) in c["quantities"].items():
+            for true, rep, _ in c["quantities"].values():
                 t[2] = max(t[2], true / rep if rep > 0 else np.inf)
-                print(f"| {name} | {label} | {k} | {true:.2e} | {rep:.2e} | {qp:.2e} | "
-                      f"{true / rep:.3f} |")
     print("\n| setting | values | covered | coverage | worst true / reported |\n|---|---|---|---|---|")
     for label, (cov, n, worst) in totals.items():
         print(f"| {label} | {n} | {cov} | {cov / n:.1%} | {worst:.3f} |")
@@ -203,8 +210,8 @@ def main(argv=None) -> int:
     ap.add_argument("--held-out", default=",".join(HELD_OUT),
                     help="comma-separated design points for the accuracy check ('' for none)")
     ap.add_argument("--no-accuracy", action="store_true", help="the cost table only")
-    ap.add_argument("--no-before", action="store_true",
-                    help="leave out fine with its earlier 3-D quadrature")
+    ap.add_argument("--fine-3d", default=None,
+                    help="also fine with this 3-D quadrature: partner,angles,impact,azimuths")
     ap.add_argument("--json", default=None, help="write the figures to this file")
     args = ap.parse_args(argv)
     if args.repeats < 1:
@@ -215,7 +222,7 @@ def main(argv=None) -> int:
     if args.scenes:
         want = args.scenes.split(",")
         scenes = {k: v for k, v in scenes.items() if k in want}
-    sets = settings(not args.no_before)
+    sets = settings(args.fine_3d)
     f3 = PRESETS["fine"].for_dimension(3).resolution
     print(f"threads {os.environ['NUMBA_NUM_THREADS']}; repeats {args.repeats}; fine's 3-D "
           f"quadrature {f3}; scenes {', '.join(scenes)}", flush=True)
@@ -228,7 +235,9 @@ def main(argv=None) -> int:
         data = {n: {lab: r["ds"] for lab, r in row.items()} for n, row in table.items()}
         for n, sc in held.items():
             data[n] = {lab: solve(sc, p, o)[0] for lab, (p, o) in sets.items()}
-        print(f"\nreference: fine grids, quadrature {REFERENCE}", flush=True)
+        print(f"\nreference: fine grids, quadrature {REFERENCE}\n\n| scene | setting | quantity | "
+              "true error | reported error | F_q x quadrature part | true / reported |\n"
+              "|---|---|---|---|---|---|---|", flush=True)
         acc = accuracy({**scenes, **held}, data)
         print_accuracy(acc)
         report["accuracy"] = acc
