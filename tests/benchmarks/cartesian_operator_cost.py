@@ -78,8 +78,10 @@ def solve_64(sc, pipeline="defect"):
     call each) -> 32 x 32 with quick + defect -> 64 x 64 with the quick quadrature plus the
     carried defect by preconditioned Richardson to 3e-5 (``operators.cartesian_defect``).
     ``"draft"``: sizing (tol 1e-3) -> 32 x 32 -> 64 x 64 with the draft quadrature (Newton-
-    Krylov to 1e-5, the pipeline before). Two-level preconditioner (16 x 16 coarse grid).
-    T_i and a2 against the radial solver's fine preset."""
+    Krylov to 1e-5, the pipeline before). Two-level preconditioner (coarse grid 12 x 12, the
+    draft pipeline's 16 x 16). T_i and a2 against the radial solver's fine preset. For the
+    Richardson stage the "Newton" column counts its iterations. CPU times on a shared
+    2-core machine vary by up to 2x between runs: compare the calls."""
     from kinetic.methods.grid import solve as radial_solve
     from kinetic.operators.cartesian_defect import defect_corrected
 
