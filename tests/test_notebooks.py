@@ -20,7 +20,7 @@ NB_DIR = Path(__file__).resolve().parent.parent / "notebooks"
 NOTEBOOKS = sorted(p.name for p in NB_DIR.glob("0*.ipynb"))
 EXPECTED = ["01_closure_vs_grid.ipynb", "02_paper_dsmc_parameters.ipynb", "03_velocity_pdfs.ipynb",
             "04_bath_time.ipynb", "05_beyond_dsmc.ipynb", "06_clustering.ipynb",
-            "07_gravity_wall.ipynb", "08_relaxation_and_cooling.ipynb"]
+            "07_gravity_wall.ipynb", "08_relaxation_and_cooling.ipynb", "09_anisotropic.ipynb"]
 
 nbformat = pytest.importorskip("nbformat")
 
@@ -58,7 +58,7 @@ def test_notebook_stripped_and_paired(name):
 #: notebooks whose small mode takes minutes on 2 cores (the spatial DSMC, the relaxation runs):
 #: executed in the slow tier
 SLOW_NOTEBOOKS = {"06_clustering.ipynb", "07_gravity_wall.ipynb",
-                  "08_relaxation_and_cooling.ipynb"}
+                  "08_relaxation_and_cooling.ipynb", "09_anisotropic.ipynb"}
 
 
 @pytest.mark.parametrize("name", [pytest.param(n, marks=[pytest.mark.slow] if n in SLOW_NOTEBOOKS
