@@ -112,10 +112,9 @@ for i, name in enumerate(aniso.names):
     for k, (axis, col) in enumerate((("x", "C0"), ("y", "C3"))):
         wk = (w[:, k] - w[:, k].mean()) / w[:, k].std()
         h, _ = np.histogram(wk, bins=COMPONENT_EDGES, density=True)
-        for j in (1, 2):
-            ax[i, j].semilogy(centres, g_an.marginal_pdf.values[i, k], col + "-",
-                              label=f"grid, {axis}")
-            ax[i, j].semilogy(centres, h, col + ".", label=f"DSMC snapshot, {axis}")
+        for j, plot in ((1, ax[i, 1].plot), (2, ax[i, 2].semilogy)):
+            plot(centres, g_an.marginal_pdf.values[i, k], col + "-", label=f"grid, {axis}")
+            plot(centres, h, col + ".", label=f"DSMC snapshot, {axis}")
     ax[i, 1].set_xlim(-3, 3)
     ax[i, 2].set_xlim(-6, 6)
     ax[i, 2].set_ylim(1e-7, 1)
