@@ -331,6 +331,13 @@ def _solve(scene, preset, progress, axis_temperatures, forces, overrides):
                        PRESETS["quick"].resolution, start, max(p.tol, p.sizing_tol),
                        prog("sizing"))
         calls += sol.result.operator_calls
+        if not sol.result.converged and p.sizing_c_max < p.c_max:
+            # too narrow for this scene (a drifting species: paper_default with a force 0.05
+            # stalls at a residual of 26 with c_max 5, converges with 6.5): the full width
+            sol = solve_on(scene, drv, theta, drift, p.sizing_points, p.c_max,
+                           PRESETS["quick"].resolution, start, max(p.tol, p.sizing_tol),
+                           prog("sizing"))
+            calls += sol.result.operator_calls
         theta = np.array([m["temperature_axis"] for m in sol.moments])
         drift = np.array([m["drift"] for m in sol.moments])
         if not np.all(np.isfinite(theta)) or np.any(theta <= 0):
