@@ -17,6 +17,7 @@ import numpy as np
 from .dataset import COMPONENT_EDGES, SPEED_EDGES, TAIL_C
 from .kernels.collision import weak_moments_pair
 from .operators.quadrature import AngleRule, ImpactRule, PartnerRule
+from .operators.resolution import pair_kick
 from .physics import maxwellian_log
 
 
@@ -144,12 +145,13 @@ def collisional_moments(scene, grids, u, res):
             alpha = float(scene.restitution[i, j])
             mi, mj = scene.masses[i], scene.masses[j]
             mu_ji = mj / (mi + mj)
+            rp = res.for_kick(pair_kick(alpha, mi, mj))
             partner = PartnerRule.panels(d, grids[j].thermal_speed,
-                                         min(res.partner_range, grids[j].c_max), res.partner,
+                                         min(rp.partner_range, grids[j].c_max), rp.partner,
                                          split=vp)
             Fj = np.exp(grids[j].log_f(u[j], partner.w))
-            angle = AngleRule.build(d, res.angles)
-            impact = ImpactRule.build(d, res.impact, 1.0, azimuths=res.azimuths)
+            angle = AngleRule.build(d, rp.angles)
+            impact = ImpactRule.build(d, rp.impact, 1.0, azimuths=rp.azimuths)
             acc = np.zeros(4)
             weak_moments_pair(vp, Wv, Fi, partner.w, partner.W, Fj, angle.cos, angle.sin,
                               angle.W, impact.sx, impact.sy, impact.sz, impact.W,

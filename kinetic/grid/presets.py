@@ -65,14 +65,17 @@ class Preset:
 #: halves the quadrature error; the identity residual enters at face value (weight 1); quick's
 #: quadrature part, not measured, is taken as half its grid part.  The residual limit is the
 #: identity residual the preset's accuracy allows (the residuals run ~3-10x the values' errors).
-#: ``resolution_3d`` (a 3-D rule of its own) is unset in every preset.  Measured candidate for
-#: fine (tests/benchmarks/fine_cost_3d.py --fine-3d 6,16,6,12): on one fixed grid of
-#: ``spheres_3d`` against partner 12, angles 32, impact 16, azimuths 20 the errors of one size
+#: ``resolution_3d``: fine's own 3-D rule (tests/benchmarks/fine_cost_3d.py).  On one fixed grid
+#: of ``spheres_3d`` against partner 12, angles 32, impact 16, azimuths 20 the errors of one size
 #: lowered at a time are partner 6 4e-7, azimuths 10 4e-7 and 12 7e-8, angles 16 2e-8, impact 6
 #: 3e-8, and (6, 16, 6, 12) cuts fine/standard from 10.9x to 4.8x (``spheres_3d``) and 12.6x to
 #: 5.4x (3-D mixture) with the error of the 2-D rule there; but on a held-out strongly inelastic
-#: 3-D scene (alpha 0.1, white noise, weak bath) its errors (5e-6 to 8e-5) are those of standard,
-#: 100x those of (6, 24, 10, 12), so fine keeps one rule in both dimensions.
+#: 3-D scene (alpha 0.1, white noise, weak bath) its errors (5e-6 to 8e-5) were those of standard,
+#: 100x those of (6, 24, 10, 12).  So the cheaper rule holds only for pairs with kick factor
+#: (1 + 1/alpha) max(mu) <= 3, where no extra points are added (operators.collision.
+#: pair_extra_points; measured accurate above: ``spheres_3d`` 1.5 and 2.73, the 3-D mixture
+#: up to 1.94, the held-out alpha = 0.9 scene 1.92); stronger pairs (the held-out alpha = 0.1
+#: scene: up to 10) keep (6, 24, 10, 12) (``Resolution.strong``).
 PRESETS = {
     "quick": Preset(points=(12, 16), resolution=Resolution(4, 7.0, 8, 4, 6), tol=1e-8,
                     sizing_points=0, quadrature_check=False, residual_limit=1e-2,
@@ -84,16 +87,22 @@ PRESETS = {
     "standard": Preset(points=(24, 48), resolution=Resolution(4, 7.0, 12, 6, 8), tol=1e-10,
                        sizing_points=24, residual_limit=1e-3,
                        grid_safety=3.0, quadrature_safety=2.0, residual_weight=1.0),
-    "fine": Preset(points=(48, 96), resolution=Resolution(6, 7.0, 24, 10, 12), tol=1e-11,
+    "fine": Preset(points=(48, 96), resolution=Resolution(6, 7.0, 24, 10, 12),
+                   resolution_3d=Resolution(6, 7.0, 16, 6, 12,
+                                            strong=Resolution(6, 7.0, 24, 10, 12),
+                                            strong_kick=3.0), tol=1e-11,
                    sizing_points=32, residual_limit=1e-4,
                    grid_safety=3.0, quadrature_safety=2.0, residual_weight=1.0),
 }
 
 
 def refined(res: Resolution) -> Resolution:
-    """The quadrature used to estimate the quadrature error of ``res``."""
+    """The quadrature used to estimate the quadrature error of ``res`` (and of its rule for
+    strong pairs, ``res.strong``)."""
     return Resolution(res.partner + 2, res.partner_range, res.angles + 6, res.impact + 4,
-                      res.azimuths + 4)
+                      res.azimuths + 4,
+                      strong=None if res.strong is None else refined(res.strong),
+                      strong_kick=res.strong_kick)
 
 
 def resolve_preset(name, overrides: dict) -> Preset:
@@ -108,7 +117,8 @@ def resolve_preset(name, overrides: dict) -> Preset:
     overrides = dict(overrides)
     res_keys = {k: overrides.pop(k) for k in list(overrides) if k in Resolution.__dataclass_fields__}
     if res_keys:
-        # an explicit quadrature size holds in every dimension
+        # an explicit quadrature size holds in every dimension and for every pair
+        res_keys.setdefault("strong", None)
         p = replace(p, resolution=replace(p.resolution, **res_keys),
                     resolution_3d=(None if p.resolution_3d is None
                                    else replace(p.resolution_3d, **res_keys)))

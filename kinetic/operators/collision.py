@@ -23,7 +23,7 @@ import numpy as np
 
 from ..kernels.collision import gain_pair, interp_log, stencil_matrix
 from .quadrature import AngleRule, ImpactRule, PartnerRule
-from .resolution import Resolution
+from .resolution import Resolution, pair_kick
 
 __all__ = ["CollisionOperator", "Resolution", "pair_extra_points"]
 
@@ -60,6 +60,7 @@ class _Pair:
         sig = float(scene.sigma[i, j]) ** (d - 1)
         self.coef = sig / alpha ** 2
         extra = pair_extra_points(max(self.ki, self.kj))
+        res = res.for_kick(pair_kick(alpha, mi, mj))
         self.partner = PartnerRule.panels(d, grids[j].thermal_speed,
                                           min(res.partner_range, grids[j].c_max),
                                           res.partner + 2 * extra, split=grids[i].nodes)
