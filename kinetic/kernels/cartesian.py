@@ -82,6 +82,24 @@ def interp_log2(u, x0, y0, hx, hy, ucap, xs, ys, out):
         out[p] = _interp2(u, x0, y0, 1.0 / hx, 1.0 / hy, ucap, xs[p], ys[p])
 
 
+@njit(inline="always", **JIT_OPTIONS)
+def panel_edges(rv, width, rmax, npan, ed):
+    """Edges of the radial partner panels of ``width`` up to ``rmax`` into ``ed`` (length
+    >= npan + 2), with an extra edge at the node's distance ``rv`` from the partner's drift (the
+    integrand's cone point) unless it falls within 1e-9 width of an edge; returns their number."""
+    ed[0] = 0.0
+    ne = 1
+    for k in range(1, npan + 1):
+        e = min(k * width, rmax)
+        prev = ed[ne - 1]
+        if prev < rv < e and rv - prev > 1e-9 * width and e - rv > 1e-9 * width:
+            ed[ne] = rv
+            ne += 1
+        ed[ne] = e
+        ne += 1
+    return ne
+
+
 @njit(**FAST_OPTIONS)
 def gain_loss_pair(ui, gi, capi, uj, gj, capj, cj, rmax, width, xg, wg, th_c, th_s, th_w,
                    im_c, im_s, im_w, ki, kj, coef, sig, b1, G, nu, mom):
@@ -124,17 +142,7 @@ def gain_loss_pair(ui, gi, capi, uj, gj, capj, cj, rmax, width, xg, wg, th_c, th
             else:
                 ex = 1.0
                 ey = 0.0
-            # panel edges, broken at rv
-            ed[0] = 0.0
-            ne = 1
-            for k in range(1, npan + 1):
-                e = min(k * width, rmax)
-                prev = ed[ne - 1]
-                if prev < rv < e and rv - prev > 1e-9 * width and e - rv > 1e-9 * width:
-                    ed[ne] = rv
-                    ne += 1
-                ed[ne] = e
-                ne += 1
+            ne = panel_edges(rv, width, rmax, npan, ed)   # broken at rv
             accG = 0.0
             accN = 0.0
             accMx = 0.0
@@ -282,16 +290,7 @@ def gain_loss_jacobian_pair(ui, gi, capi, uj, gj, capj, cj, rmax, width, xg, wg,
             else:
                 ex = 1.0
                 ey = 0.0
-            ed[0] = 0.0
-            ne = 1
-            for k in range(1, npan + 1):
-                e = min(k * width, rmax)
-                prev = ed[ne - 1]
-                if prev < rv < e and rv - prev > 1e-9 * width and e - rv > 1e-9 * width:
-                    ed[ne] = rv
-                    ne += 1
-                ed[ne] = e
-                ne += 1
+            ne = panel_edges(rv, width, rmax, npan, ed)
             for p in range(ne - 1):
                 lo = ed[p]
                 hi = ed[p + 1]
