@@ -81,7 +81,10 @@ def test_steady_start_stays_there():
     assert np.max(np.abs(ds["mass_residual_t"].values)) < 1e-14
     P, law = ds["momentum_t"].values, ds["momentum_law_t"].values
     assert np.max(np.abs(P)) < 1e-10                  # the steady solve's own momentum
-    assert np.max(np.abs(P - law)) < 1e-16            # decays exactly as P(0) exp(-beta t)
+    # decays exactly as P(0) exp(-beta t): to round-off of the momentum scale sum_i n_i sqrt(m_i T_i)
+    # (an absolute 1e-16 on this 1e-11 momentum failed by one ulp in a fresh environment)
+    scale = float(np.sum(sc.densities * np.sqrt(sc.masses * want.mean(axis=1))))
+    assert np.max(np.abs(P - law)) < 1e-14 * scale
     assert ds["f2d_t"].shape == (5, 2, 16, 16)
 
 
