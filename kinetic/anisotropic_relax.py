@@ -43,6 +43,7 @@ from .anisotropic import PRESETS as STEADY_PRESETS
 from .anisotropic import Driving, driving, start_state
 from .grid.cartesian import CartesianGrid
 from .operators.cartesian_collision import CartesianResolution
+from .relaxation import check_times
 
 __all__ = ["PRESETS", "CartesianRelaxPreset", "relax", "relax_grids"]
 
@@ -203,20 +204,13 @@ def relax(scene, t_end, output_times=None, preset="draft", progress=None, initia
 
     if scene.spatial:
         raise ValueError("relax: spatial scenes need positions (DSMC only)")
-    if not (np.isfinite(t_end) and t_end > 0):
-        raise ValueError(f"t_end = {t_end!r}: need a positive finite time")
+    out = check_times(t_end, output_times)
     if drv is None and scene.bath.recipe == "none":
         raise ValueError("relax: bath.recipe = 'none' on the Cartesian grids (anisotropic "
                          "scene): no cooling frame there, the gas would cool off the fixed "
                          "grid; give the scene a bath")
     drv = drv if drv is not None else driving(scene)
     p = _preset(preset)
-    if output_times is None:
-        out = np.linspace(0.0, float(t_end), 101)
-    else:
-        out = np.unique(np.asarray(output_times, float).ravel())
-        if out.size == 0 or out[0] < 0 or out[-1] > t_end or not np.all(np.isfinite(out)):
-            raise ValueError(f"output_times: need finite times in [0, t_end = {t_end:g}]")
     t0 = time.perf_counter()
     start = start_of(scene, initial)
     grids = relax_grids(scene, drv, start, p)

@@ -48,7 +48,8 @@ from .operators.collision import Resolution
 from .relax_rate import KineticRate, ScalingDrift
 from .relax_state import _initial_y  # noqa: F401  (tests)
 
-__all__ = ["PRESETS", "KineticRate", "RelaxPreset", "ScalingDrift", "progress_printer", "relax"]
+__all__ = ["PRESETS", "KineticRate", "RelaxPreset", "ScalingDrift", "check_times", "progress_printer",
+           "relax"]
 
 
 @dataclass(frozen=True)
@@ -77,26 +78,33 @@ PRESETS = {name: RelaxPreset(points=p.points[-1], resolution=p.resolution, atol=
 name (kinetic.grid.presets.PRESETS), and the integrator's absolute tolerance on ln f."""
 
 
+def check_times(t_end, output_times) -> np.ndarray:
+    """The output times of a relaxation to ``t_end`` (sorted, unique; default 101 equally
+    spaced from 0); ValueError for a non-positive or infinite ``t_end`` or times outside
+    [0, t_end]."""
+    if not (np.isfinite(t_end) and t_end > 0):
+        raise ValueError(f"t_end = {t_end!r}: need a positive finite time")
+    if output_times is None:
+        return np.linspace(0.0, float(t_end), 101)
+    out = np.unique(np.asarray(output_times, float).ravel())
+    if out.size == 0 or out[0] < 0 or out[-1] > t_end or not np.all(np.isfinite(out)):
+        raise ValueError(f"output_times: need finite times in [0, t_end = {t_end:g}]")
+    return out
+
+
 def _check_args(scene, t_end, output_times, preset):
     if scene.spatial:
         raise ValueError("relax: spatial scenes need positions (DSMC only)")
     if scene.anisotropic:
         raise ValueError("relax: anisotropic scenes (axis temperatures, forces, drifts) need "
                          "more than the radial grids")
-    if not (np.isfinite(t_end) and t_end > 0):
-        raise ValueError(f"t_end = {t_end!r}: need a positive finite time")
+    out = check_times(t_end, output_times)
     if isinstance(preset, RelaxPreset):
         p = preset
     elif preset in PRESETS:
         p = PRESETS[preset]
     else:
         raise ValueError(f"preset = {preset!r}: allowed are {', '.join(PRESETS)}")
-    if output_times is None:
-        out = np.linspace(0.0, float(t_end), 101)
-    else:
-        out = np.unique(np.asarray(output_times, float).ravel())
-        if out.size == 0 or out[0] < 0 or out[-1] > t_end or not np.all(np.isfinite(out)):
-            raise ValueError(f"output_times: need finite times in [0, t_end = {t_end:g}]")
     if scene.bath.driven and np.any(np.asarray(scene.diffusion) <= 0):
         raise ValueError("relax: every species needs a positive bath noise, or bath.recipe = "
                          "'none' (free cooling)")
