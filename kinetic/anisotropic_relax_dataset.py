@@ -14,6 +14,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from .dataset import set_status, set_var
+from .relax_dataset import add_time_series
 
 __all__ = ["relax_dataset"]
 
@@ -50,13 +51,7 @@ def _final_state(scene, drv, rate, u, calls, wall):
 def relax_dataset(scene, drv, rate, u, records, stats, status, message, p, preset_name, wall):
     """The dataset (module docstring); ``records`` from kinetic.anisotropic_relax_loop."""
     ds = _final_state(scene, drv, rate, u, stats["evals"], wall)
-    ds.coords["t"] = ("t", np.array([r.t for r in records]))
-    ds["t"].attrs = {"long_name": "time", "units": "1", "reference": "reduced time unit"}
-    T = np.array([r.temperature for r in records])
-    set_var(ds, "temperature_t", ("t", "species"), T)
-    if scene.n_species >= 2:
-        set_var(ds, "temperature_ratio_t", ("t",), T[:, 0] / T[:, 1],
-                long_name="temperature ratio T_1/T_2 (t)")
+    add_time_series(ds, scene, records)
     set_var(ds, "temperature_axis_t", ("t", "species", "axis"),
             [r.temperature_axis for r in records], units="1",
             long_name="partial temperature per axis T_i,k (t)", reference="bath temperature T_b")

@@ -64,9 +64,10 @@ def add_state_vars(ds, scene, grids, u, lam=1.0):
     return mom
 
 
-def build_dataset(scene, rate, y, records, stats, status, message, p, preset_name, wall):
-    """The relaxation's dataset (see the module docstring)."""
-    ds = new_dataset(scene, "grid")
+def add_time_series(ds, scene, records):
+    """The ``t`` coordinate of the output times of ``records`` and the partial temperatures
+    ``temperature_t`` (t, species) and ``temperature_ratio_t`` (t) (two or more species) of a
+    relaxation, radial or Cartesian."""
     ds.coords["t"] = ("t", np.array([r.t for r in records]))
     ds["t"].attrs = {"long_name": "time", "units": "1", "reference": "reduced time unit"}
     T = np.array([r.temperature for r in records])
@@ -74,6 +75,12 @@ def build_dataset(scene, rate, y, records, stats, status, message, p, preset_nam
     if scene.n_species >= 2:
         set_var(ds, "temperature_ratio_t", ("t",), T[:, 0] / T[:, 1],
                 long_name="temperature ratio T_1/T_2 (t)")
+
+
+def build_dataset(scene, rate, y, records, stats, status, message, p, preset_name, wall):
+    """The relaxation's dataset (see the module docstring)."""
+    ds = new_dataset(scene, "grid")
+    add_time_series(ds, scene, records)
     set_var(ds, "a2_t", ("t", "species"), [r.a2 for r in records], long_name="a2 (t)")
     set_var(ds, "a3_t", ("t", "species"), [r.a3 for r in records], long_name="a3 (t)")
     set_var(ds, "cooling_rate_t", ("t", "species"), [r.cooling_rate for r in records],
