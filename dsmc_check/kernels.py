@@ -293,20 +293,11 @@ def impact_vector(g, gnorm, u1, u2, q):
 
 
 @njit(**JIT_INLINE)
-def collide(state, a, b, q, alpha, mu_ab, mu_ba):
-    """Apply the corrected inelastic collision rule (docs/physics.md#collision-rule) to particles a, b.
-
-    With ``q = (g.s) s``, ``g = v_a - v_b``, ``mu_ab = m_a/(m_a+m_b)``, ``mu_ba = m_b/(m_a+m_b)``:
-    ``v_a' = v_a - (1+alpha) mu_ba q``,  ``v_b' = v_b + (1+alpha) mu_ab q``.
-    Momentum is conserved exactly (up to rounding); the pair loses
-    ``(1-alpha^2)/2 m_a m_b/(m_a+m_b) (g.s)^2``.
-    ``state`` is (N, d + 1) (velocities in the first d columns).
-    Returns ``(|v_a|^2, |v_a'|^2, |v_b|^2, |v_b'|^2)`` (velocity^2 units).
-    """
-    d = state.shape[1] - 1
-    vel = state
-    ca = (1.0 + alpha) * mu_ba
-    cb = (1.0 + alpha) * mu_ab
+def apply_rule(vel, a, b, q, ca, cb, d):
+    """The velocity update of the corrected rule, shared by every DSMC of the project:
+    ``v_a' = v_a - ca q``, ``v_b' = v_b + cb q`` on the first ``d`` columns of ``vel``
+    (``ca = (1+alpha) m_b/(m_a+m_b)``, ``cb = (1+alpha) m_a/(m_a+m_b)``; docs/physics.md#collision-rule).
+    Returns ``(|v_a|^2, |v_a'|^2, |v_b|^2, |v_b'|^2)`` (velocity^2 units)."""
     a0 = 0.0
     a1 = 0.0
     b0 = 0.0
@@ -323,6 +314,21 @@ def collide(state, a, b, q, alpha, mu_ab, mu_ba):
         b0 += vb * vb
         b1 += nb * nb
     return a0, a1, b0, b1
+
+
+@njit(**JIT_INLINE)
+def collide(state, a, b, q, alpha, mu_ab, mu_ba):
+    """Apply the corrected inelastic collision rule (docs/physics.md#collision-rule) to particles a, b.
+
+    With ``q = (g.s) s``, ``g = v_a - v_b``, ``mu_ab = m_a/(m_a+m_b)``, ``mu_ba = m_b/(m_a+m_b)``:
+    ``v_a' = v_a - (1+alpha) mu_ba q``,  ``v_b' = v_b + (1+alpha) mu_ab q``.
+    Momentum is conserved exactly (up to rounding); the pair loses
+    ``(1-alpha^2)/2 m_a m_b/(m_a+m_b) (g.s)^2``.
+    ``state`` is (N, d + 1) (velocities in the first d columns).
+    Returns ``(|v_a|^2, |v_a'|^2, |v_b|^2, |v_b'|^2)`` (velocity^2 units).
+    """
+    return apply_rule(state, a, b, q, (1.0 + alpha) * mu_ba, (1.0 + alpha) * mu_ab,
+                      state.shape[1] - 1)
 
 
 @njit(**JIT_OPTIONS)

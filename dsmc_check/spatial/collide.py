@@ -40,7 +40,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ..kernels import impact_vector
+from ..kernels import apply_rule, impact_vector
 from .rng import JIT_INLINE, JIT_OPTIONS, PARALLEL_OPTIONS, _xo_below, _xo_next, _xo_uniform, \
     block_state
 
@@ -49,27 +49,10 @@ __all__ = ["pair_collide", "collide_hard_sphere", "collide_fixed_rate"]
 
 @njit(**JIT_INLINE)
 def pair_collide(v, a, b, q, alpha, mu_ab):
-    """Corrected rule for particles a, b of ``v`` (N, d); ``mu_ab = m_a/(m_a+m_b)``.
-    Returns ``(|v_a|^2, |v_a'|^2, |v_b|^2, |v_b'|^2)``."""
-    d = v.shape[1]
-    ca = (1.0 + alpha) * (1.0 - mu_ab)
-    cb = (1.0 + alpha) * mu_ab
-    a0 = 0.0
-    a1 = 0.0
-    b0 = 0.0
-    b1 = 0.0
-    for c in range(d):
-        va = v[a, c]
-        vb = v[b, c]
-        na = va - ca * q[c]
-        nb = vb + cb * q[c]
-        v[a, c] = na
-        v[b, c] = nb
-        a0 += va * va
-        a1 += na * na
-        b0 += vb * vb
-        b1 += nb * nb
-    return a0, a1, b0, b1
+    """Corrected rule for particles a, b of ``v`` (N, d); ``mu_ab = m_a/(m_a+m_b)``
+    (:func:`dsmc_check.kernels.apply_rule`). Returns ``(|v_a|^2, |v_a'|^2, |v_b|^2, |v_b'|^2)``."""
+    return apply_rule(v, a, b, q, (1.0 + alpha) * (1.0 - mu_ab), (1.0 + alpha) * mu_ab,
+                      v.shape[1])
 
 
 @njit(**JIT_INLINE)
