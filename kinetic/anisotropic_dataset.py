@@ -67,6 +67,21 @@ def add_axis_scalars(ds, best, err, drv, comment, word):
             reference="bath temperature T_b")
 
 
+def add_node_grid(ds, scene, fine, axes, long_name):
+    """The 2-D node grid of the finest solution ``fine``: coordinates ``node_<a>`` (indices) and
+    ``v_<a>`` (species x node, the nodes' velocities) for the two axis names ``axes``, and
+    ``f2d`` (species x node_<a0> x node_<a1>) = f_i / n_i at the nodes."""
+    a0, a1 = axes
+    for k, a in enumerate(axes):
+        ds.coords[f"node_{a}"] = (f"node_{a}", np.arange(len(fine.grids[0].axes[k])))
+        ds.coords[f"v_{a}"] = (("species", f"node_{a}"), np.array([g.axes[k] for g in fine.grids]))
+        ds[f"v_{a}"].attrs = {"long_name": f"velocity v_{a} of the grid node", "units": "1",
+                              "reference": "sqrt(T_b / reference mass)"}
+    set_var(ds, "f2d", ("species", f"node_{a0}", f"node_{a1}"),
+            [np.exp(ui) / n for ui, n in zip(fine.u, scene.densities)], long_name=long_name,
+            units="1")
+
+
 def cartesian_dataset(scene, drv, p, preset, sols, best, err, grid_err, quad_err, mres, eres, calls,
                       wall, parts=None):
     """The dataset of a Cartesian steady state (method "grid", representation "cartesian").
@@ -108,17 +123,8 @@ def cartesian_dataset(scene, drv, p, preset, sols, best, err, grid_err, quad_err
     set_var(ds, "speed_pdf", ("species", "c_bin"),
             [g.speed_pdf(ui, m, mo, SPEED_EDGES)
              for g, ui, m, mo in zip(fine.grids, fine.u, scene.masses, fine.moments)])
-    N = fine.grids[0].points
-    ds.coords["node_x"] = ("node_x", np.arange(N))
-    ds.coords["node_y"] = ("node_y", np.arange(N))
-    ds.coords["v_x"] = (("species", "node_x"), np.array([g.axes[0] for g in fine.grids]))
-    ds.coords["v_y"] = (("species", "node_y"), np.array([g.axes[1] for g in fine.grids]))
-    for c in ("v_x", "v_y"):
-        ds[c].attrs = {"long_name": f"velocity {c} of the grid node", "units": "1",
-                       "reference": "sqrt(T_b / reference mass)"}
-    set_var(ds, "f2d", ("species", "node_x", "node_y"),
-            [np.exp(ui) / n for ui, n in zip(fine.u, scene.densities)],
-            long_name="velocity distribution f_i(v_x, v_y) / n_i at the grid nodes", units="1")
+    add_node_grid(ds, scene, fine, ("x", "y"),
+                  "velocity distribution f_i(v_x, v_y) / n_i at the grid nodes")
     set_var(ds, "iterations", (), calls, long_name="collision-operator evaluations", units="1")
     set_var(ds, "wall_time", (), wall)
     set_status(ds, status, "; ".join(msgs) if msgs else fine.result.message)

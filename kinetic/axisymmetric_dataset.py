@@ -12,7 +12,7 @@ from dataclasses import asdict
 
 import numpy as np
 
-from .anisotropic_dataset import add_axis_scalars, steady_status
+from .anisotropic_dataset import add_axis_scalars, add_node_grid, steady_status
 from .dataset import add_reduced_speed_coords, new_dataset, set_status, set_var
 from .grid.axisymmetric import AxisymmetricGrid
 
@@ -55,18 +55,9 @@ def axisymmetric_dataset(scene, drv, p, preset, sols, best, err, grid_err, quad_
     set_var(ds, "speed_pdf", ("species", "c_bin"),
             [g.speed_pdf(ui, m, mo, SPEED_EDGES)
              for g, ui, m, mo in zip(fine.grids, fine.u, scene.masses, fine.moments)])
-    N, M = fine.grids[0].shape
-    ds.coords["node_par"] = ("node_par", np.arange(N))
-    ds.coords["node_perp"] = ("node_perp", np.arange(M))
-    ds.coords["v_par"] = (("species", "node_par"), np.array([g.axes[0] for g in fine.grids]))
-    ds.coords["v_perp"] = (("species", "node_perp"), np.array([g.axes[1] for g in fine.grids]))
-    for c in ("v_par", "v_perp"):
-        ds[c].attrs = {"long_name": f"velocity {c} of the grid node", "units": "1",
-                       "reference": "sqrt(T_b / reference mass)"}
-    set_var(ds, "f2d", ("species", "node_par", "node_perp"),
-            [np.exp(ui) / n for ui, n in zip(fine.u, scene.densities)],
-            long_name="velocity distribution f_i(v_par, v_perp) / n_i at the grid nodes "
-                      "(a 3-D density)", units="1")
+    add_node_grid(ds, scene, fine, ("par", "perp"),
+                  "velocity distribution f_i(v_par, v_perp) / n_i at the grid nodes (a 3-D "
+                  "density)")
     set_var(ds, "iterations", (), calls, long_name="collision-operator evaluations", units="1")
     set_var(ds, "wall_time", (), wall)
     set_status(ds, status, "; ".join(msgs) if msgs else fine.result.message)
