@@ -16,7 +16,8 @@ errors of the point alpha = 0.5 against the fine preset.
 DSMC: ``dsmc-seeds`` runs of the default particle number (1e4 and 4e4 particles, 300 mean free
 times) give the a2 standard error's coefficient c in se = c / sqrt(CPU s) (worst species); the
 time to reach a2 within eps is (c / eps)^2, its own bias aside.  The ratio printed is that time
-over the grid's per-point CPU time (continued and cold).
+over the grid's per-point CPU time (continued and cold) of the cheapest preset that reaches eps,
+judged by its true error (against fine) and by its reported error (what a user can know).
 """
 from __future__ import annotations
 
@@ -59,7 +60,7 @@ def dsmc_coefficient(scene, particles, t_mft, seeds):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--presets", nargs="+", default=["quick", "draft"])
+    ap.add_argument("--presets", nargs="+", default=["quick", "draft", "standard"])
     ap.add_argument("--step", type=float, default=0.05)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--dsmc-seeds", type=int, default=4)
@@ -90,16 +91,21 @@ def main():
           f"a2 = {', '.join(f'{x:.6f}' for x in a2_ref)}, T1/T2 = {r_ref:.7f}")
     print("DSMC: se(a2) * sqrt(CPU s) = " + ", ".join(f"{v:.3g} ({n} particles)"
                                                        for n, v in coefs.items()))
-    print("| preset | CPU cold s | CPU continued point s | err a2 | reported a2 error | "
-          "err T1/T2 | DSMC CPU s to a2 within that | ratio (continued) | ratio (cold) |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| preset | CPU cold s | CPU continued point s | err a2 | reported a2 error | err T1/T2 |")
+    print("|---|---|---|---|---|---|")
     for p, tc, tn, ea, er, rep in rows:
-        for eps in (1e-3, 1e-4):
-            if ea <= eps:
-                td = (c / eps) ** 2
-                print(f"| {p} (eps {eps:g}) | {tc:.3f} | {tn:.3f} | {ea:.2e} | {rep:.2e} | "
-                      f"{er:.2e} | {td:.3g} | {td / tn:.0f} | {td / tc:.0f} |")
-
+        print(f"| {p} | {tc:.3f} | {tn:.3f} | {ea:.2e} | {rep:.2e} | {er:.2e} |")
+    for eps in (1e-3, 1e-4):
+        td = (c / eps) ** 2
+        for what, k in (("true error", 3), ("reported error", 5)):
+            ok = [r for r in rows if r[k] <= eps]
+            if not ok:
+                print(f"a2 within {eps:g} by the {what}: no preset of {a.presets}")
+                continue
+            best = min(ok, key=lambda r: r[2])
+            print(f"a2 within {eps:g} by the {what}: cheapest preset {best[0]}, continued point "
+                  f"{best[2]:.3f} s (cold {best[1]:.3f} s); DSMC {td:.3g} s; ratio "
+                  f"{td / best[2]:.0f} (cold {td / best[1]:.0f})")
 
 if __name__ == "__main__":
     main()
