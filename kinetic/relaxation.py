@@ -2,7 +2,8 @@
 
     d f_i/dt = sum_j J_ij[f_i, f_j] + beta_i div_v(v f_i) + D_i lap_v f_i      (docs/physics.md#collision-integral and docs/physics.md#heat-bath and docs/physics.md#cooling-state)
 
-    relax(scene, t_end, output_times=None, preset="standard", progress=None, initial=None)
+    relax(scene, t_end, output_times=None, preset="standard", progress=None, initial=None,
+          steady_tol=None, errors=True)
         -> xarray.Dataset (shared schema, method "grid", attribute mode = "relax")
 
 Unknowns: y_i = ln f_i at the nodes of each species' radial grid (kinetic.grid.radial), so f > 0
@@ -36,6 +37,10 @@ once the remainder is below the tolerance (kinetic.relax_tail). When a species' 
 leaves a factor ``regrid_factor`` of its grid's scale temperature, or its tail no longer reaches
 f/f(0) = ``tail_depth`` inside the grid, the state is moved to a new grid (log-f interpolation,
 renormalised: mass stays exact) and the integrator restarts there.
+
+Error bars: every time series (T_i(t), T_1/T_2(t), a2(t), a3(t), cooling rates) gets
+``<name>_error`` from a companion relaxation on a coarser grid at the same output times
+(kinetic.relax_error); the state at the final time has no steady error budget.
 """
 from __future__ import annotations
 
@@ -121,7 +126,7 @@ def _check_args(scene, t_end, output_times, preset):
 
 
 def relax(scene, t_end, output_times=None, preset="standard", progress=None, initial=None,
-          steady_tol=None):
+          steady_tol=None, errors=True):
     """Relax ``scene`` from its initial state to time ``t_end``; returns the dataset.
 
     ``initial``: overrides ``scene.initial`` (a kinetic.scene.Initial, a sequence of T_i, an
@@ -129,15 +134,21 @@ def relax(scene, t_end, output_times=None, preset="standard", progress=None, ini
     [0, t_end] (default 101 equally spaced). ``preset``: a name of :data:`PRESETS` or a
     RelaxPreset. ``progress``: callable(t, t_end, temperatures) after every step.
     ``steady_tol``: stop early once max_i |d ln f_i/dt| / nu_i < steady_tol (the steady solver's
-    residual measure). Ctrl-C returns what was computed, with status 1.
+    residual measure). Ctrl-C returns what was computed, with status 1. ``errors``: the
+    ``*_error`` variables of the time series from a companion relaxation on a coarser grid
+    (kinetic.relax_error; on paper_default at standard it costs 0.3 of the relaxation).
     """
     from threadpoolctl import threadpool_limits
 
+    from .relax_error import add_errors
     from .relax_loop import integrate
 
     p, out_times = _check_args(scene, float(t_end), output_times, preset)
     with threadpool_limits(limits=1, user_api="blas"):
-        return integrate(scene, float(t_end), out_times, p, preset, progress, initial, steady_tol)
+        ds = integrate(scene, float(t_end), out_times, p, preset, progress, initial, steady_tol)
+        if errors:
+            add_errors(ds, scene, p, preset, initial, integrate)
+    return ds
 
 
 def progress_printer(stream=sys.stderr):

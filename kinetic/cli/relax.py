@@ -5,7 +5,7 @@ from __future__ import annotations
 from .common import (EXIT_NOT_CONVERGED, EXIT_OK, UserError, check_output, progress_enabled,
                      write_result)
 
-__all__ = ["add_arguments", "main"]
+__all__ = ["add_arguments", "main", "series_line"]
 
 
 def add_arguments(p) -> None:
@@ -41,6 +41,25 @@ def main(args) -> int:
         raise UserError(str(exc)) from None
     from ..report import summary
     print(summary(ds))
+    line = series_line(ds)
+    if line:
+        print(line)
     status = int(ds["status"])
     write_result(ds, out, args.overwrite)
     return EXIT_OK if status == 0 else EXIT_NOT_CONVERGED
+
+
+def series_line(ds) -> str:
+    """T_i at the last output time with its error bar and the largest relative bar of T_i(t)
+    (kinetic.relax_error); empty without the error variables."""
+    if "temperature_t_error" not in ds:
+        return ""
+    import numpy as np
+    T, e = ds["temperature_t"].values, ds["temperature_t_error"].values
+    if not np.all(np.isfinite(e)):
+        return f"T_i(t): no error estimate ({ds['temperature_t_error'].attrs.get('comment', '')})"
+    rel = e / np.abs(T)
+    k = int(np.argmax(rel.max(axis=1)))
+    last = ", ".join(f"{x:.6g} ± {y:.1g}" for x, y in zip(T[-1], e[-1]))
+    return (f"T_i(t = {float(ds.t[-1]):g}) = {last}; largest relative error bar of T_i(t) "
+            f"{rel[k].max():.1e} at t = {float(ds.t[k]):g}")

@@ -1,0 +1,153 @@
+"""Error bars of a relaxation's time series (kinetic.relaxation): a companion relaxation on a
+coarser grid, evaluated at the same output times.
+
+For each time-dependent scalar X(t) of :data:`SERIES` (T_i(t), T_1/T_2(t), a2(t), a3(t), the
+cooling rates) the dataset gets ``X_error`` on the same dimensions,
+
+    X_error(t) = s(t) * (SAFETY * max_{t' >= t} |X(t') - X_c(t')| / s(t') + atol),
+
+X_c the companion's value, s(t) the quantity's scale (|X(t)| for temperatures and their ratio,
+the largest |zeta_j(t)| of the species for the cooling rates, 1 for a2 and a3) and atol the
+relaxation's tolerance on ln f (the integrator's part; for the rates atol times the run's
+largest |zeta|, also the least scale, as they vanish in equilibrium: an elastic mixture's zeta_i at t = 30 is 8e-9 at
+standard, 0 at fine).  At t = 0 only the start's own difference counts for the moments of the
+state (no dynamics yet); the rates there are the operator's moments of a far-from-equilibrium
+state (paper_default at draft: zeta_1(0) is 0.05 off fine's, 0.002 off the companion's).  The maximum over the later output times is there because
+X - X_c crosses zero where the error does not (paper_default from T_i = (3, 0.2) at standard:
+a3 of the heavy species at t = 3 differs from the coarser run's by 7e-6, from the fine preset's
+by 3.4e-5); a state never gets better resolved than the grid resolves the later states.
+
+The companion (:func:`companion_preset`): standard -> 24 points at draft's quadrature (the
+draft preset), draft -> 16 points, quick -> 12 points (each at its own quadrature), fine -> 48
+points at standard's quadrature; always the main run's tolerance.  Against the quadrature change
+draft -> quick is no check: on paper_default quick is as close to fine as draft (T_i at t = 30:
+7e-3 and 6e-3), so draft's companion keeps draft's quadrature.  A custom preset: 2/3 of its
+points (at least kinetic.grid.presets.MIN_POINTS), its quadrature; none when it has no more.
+
+SAFETY = 3 (tests/benchmarks/relax_error.py): with it the smallest bar / |error| over every
+output time and variable is 1.2 (quick against fine, paper_default, a3), with 2 it is 0.8.
+"""
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from .dataset import STATUS_OK, set_var
+from .grid.presets import MIN_POINTS
+from .grid.presets import PRESETS as STEADY_PRESETS
+
+__all__ = ["SAFETY", "SERIES", "add_errors", "companion_preset", "series_errors"]
+
+#: factor on the companion's difference (measured, module docstring)
+SAFETY = 3.0
+
+#: time series with an error bar -> their scale: "self" (|X|), "species" (max_j |X_j| at
+#: each time), None (absolute)
+SERIES = {"temperature_t": "self", "temperature_ratio_t": "self", "a2_t": None, "a3_t": None,
+          "cooling_rate_t": "species", "frame_cooling_rate_t": "self"}
+#: the rates: moments of the operator, not of the state (t = 0 in the maximum; tolerance part
+#: relative to the run's largest |rate|)
+RATES = ("cooling_rate_t", "frame_cooling_rate_t")
+
+#: named preset -> (points, quadrature's preset) of its companion
+COMPANIONS = {"quick": (12, "quick"), "draft": (16, "draft"), "standard": (24, "draft"),
+              "fine": (48, "standard")}
+
+
+def companion_preset(p, name):
+    """The coarser relaxation preset whose difference makes the error bars of ``p`` (a
+    RelaxPreset; ``name`` its preset name or None), or None when ``p`` has too few points."""
+    if isinstance(name, str) and name in COMPANIONS:
+        points, quad = COMPANIONS[name]
+        return replace(p, points=points, resolution=STEADY_PRESETS[quad].resolution)
+    points = max(MIN_POINTS, int(round(2 * p.points / 3)))
+    return replace(p, points=points) if points < p.points else None
+
+
+def _scale(x, kind, floor):
+    if kind is None:
+        return np.ones_like(x)
+    s = np.abs(x)
+    if kind == "species" and x.ndim > 1:
+        s = np.broadcast_to(s.max(axis=1, keepdims=True), x.shape)
+    return np.maximum(s, max(floor, 1e-300))
+
+
+def series_errors(t, main, comp, atol, safety=SAFETY):
+    """The error bars (module docstring) of the series in ``main`` (name -> array, time
+    first) from the companion's ``comp`` at the same times ``t``: name -> array."""
+    t = np.asarray(t, float)
+    out = {}
+    for name, kind in SERIES.items():
+        if name not in main or name not in comp:
+            continue
+        x, xc = np.asarray(main[name], float), np.asarray(comp[name], float)
+        rate = name in RATES
+        floor = atol * float(np.max(np.abs(x))) if rate else 0.0
+        s = _scale(x, kind, floor)
+        g = np.abs(x - xc) / s
+        later = g.copy()
+        pos = np.ones(t.shape, bool) if rate else t > 0
+        later[pos] = np.maximum.accumulate(g[pos][::-1], axis=0)[::-1]
+        out[name] = s * safety * later + (floor if rate else atol * s)
+    return out
+
+
+def _nan_errors(ds, why):
+    for name in SERIES:
+        if name in ds:
+            _set_error(ds, name, np.full(ds[name].shape, np.nan), why)
+
+
+def _set_error(ds, name, err, comment):
+    base = ds[name].attrs
+    set_var(ds, f"{name}_error", ds[name].dims, err,
+            long_name=f"error estimate of {base.get('long_name', name)}",
+            units=base.get("units", "1"), comment=comment,
+            **({"reference": base["reference"]} if "reference" in base else {}))
+
+
+def _on_times(t, tc, x):
+    """``x`` (time first) of the companion's times ``tc`` at the times ``t``."""
+    if tc.shape == t.shape and np.array_equal(tc, t):
+        return x
+    flat = x.reshape(len(tc), -1)
+    return np.stack([np.interp(t, tc, col) for col in flat.T], axis=1).reshape(
+        (len(t),) + x.shape[1:])
+
+
+def add_errors(ds, scene, p, preset_name, initial, integrate):
+    """Run the companion of ``p`` (``integrate``: kinetic.relax_loop.integrate) from the same
+    start to the last output time of ``ds`` and add the ``*_error`` variables to ``ds``
+    (NaN, with the reason, when there is no companion or a run did not finish)."""
+    cp = companion_preset(p, preset_name)
+    if cp is None:
+        _nan_errors(ds, f"not estimated: no coarser grid than {p.points} points")
+        return ds
+    if int(ds["status"]) != STATUS_OK:
+        _nan_errors(ds, "not estimated: the relaxation did not finish")
+        return ds
+    t = ds["t"].values
+    t0 = time.perf_counter()
+    comp = integrate(scene, float(t[-1]), t, cp, "companion", None, initial, None)
+    wall = time.perf_counter() - t0
+    stats = json.loads(comp.attrs["relax_stats"])
+    info = {"points": cp.points, "resolution": str(cp.resolution), "atol": cp.atol,
+            "status": int(comp["status"]), "steps": stats["steps"],
+            "evals": stats["evals"] + stats["diag_evals"], "wall_time": wall}
+    ds.attrs["error_companion"] = json.dumps(info)
+    ds["wall_time"] = ds["wall_time"].copy(data=float(ds["wall_time"]) + wall)
+    if int(comp["status"]) != STATUS_OK:
+        _nan_errors(ds, f"not estimated: the companion run failed ({comp.attrs['message']})")
+        return ds
+    tc = comp["t"].values
+    main = {n: ds[n].values for n in SERIES if n in ds}
+    other = {n: _on_times(t, tc, comp[n].values) for n in SERIES if n in comp}
+    how = (f"{SAFETY:g} x the largest later difference from a relaxation on {cp.points} points "
+           f"(attribute error_companion) plus the tolerance {cp.atol:g} (kinetic.relax_error)")
+    for name, err in series_errors(t, main, other, cp.atol).items():
+        _set_error(ds, name, err, how)
+    return ds
