@@ -63,7 +63,7 @@ def companion_preset(p, name):
     if isinstance(name, str) and name in COMPANIONS:
         points, quad = COMPANIONS[name]
         return replace(p, points=points, resolution=STEADY_PRESETS[quad].resolution)
-    points = max(MIN_POINTS, int(round(2 * p.points / 3)))
+    points = max(MIN_POINTS, round(2 * p.points / 3))
     return replace(p, points=points) if points < p.points else None
 
 
@@ -131,13 +131,13 @@ def add_errors(ds, scene, p, preset_name, initial, integrate):
         _nan_errors(ds, "not estimated: the relaxation did not finish")
         return ds
     t = ds["t"].values
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     comp = integrate(scene, float(t[-1]), t, cp, "companion", None, initial, None)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     stats = json.loads(comp.attrs["relax_stats"])
     info = {"points": cp.points, "resolution": str(cp.resolution), "atol": cp.atol,
             "status": int(comp["status"]), "steps": stats["steps"],
-            "evals": stats["evals"] + stats["diag_evals"], "wall_time": wall}
+            "evals": stats["evals"] + stats["diag_evals"], "wall_time": wall, "cpu_time": cpu}
     ds.attrs["error_companion"] = json.dumps(info)
     ds["wall_time"] = ds["wall_time"].copy(data=float(ds["wall_time"]) + wall)
     if int(comp["status"]) != STATUS_OK:

@@ -136,7 +136,7 @@ def relax(scene, t_end, output_times=None, preset="standard", progress=None, ini
     ``steady_tol``: stop early once max_i |d ln f_i/dt| / nu_i < steady_tol (the steady solver's
     residual measure). Ctrl-C returns what was computed, with status 1. ``errors``: the
     ``*_error`` variables of the time series from a companion relaxation on a coarser grid
-    (kinetic.relax_error; on paper_default at standard it costs 0.3 of the relaxation).
+    (kinetic.relax_error; paper_default at standard: 0.37 of the relaxation, 5 steady solves).
     """
     from threadpoolctl import threadpool_limits
 

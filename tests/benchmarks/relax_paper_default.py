@@ -6,8 +6,10 @@ Prints the steady solve's wall time and operator evaluations (kinetic.methods.gr
 relaxation's (kinetic.relaxation.relax, scipy BDF with the exact Jacobian), the time t* after
 which max_i |T_i(t)/T_i^ss - 1| < 1e-6, where T^ss is the steady state of the *same* discrete
 system (SteadySolver from the relaxation's final state on its final grid), the wall time
-spent up to t*, and the ratio to the steady solve (goal: <= 10). Times are CPU times of this
-process (time.process_time; the BLAS runs single-threaded), robust on a shared machine.
+spent up to t*, and the ratio to the steady solve (goal: <= 10), all without the error bars
+(``errors=False``); then the cost of the error bars' companion relaxation (kinetic.relax_error)
+to t_end. Times are CPU times of this process (time.process_time; the BLAS runs
+single-threaded), robust on a shared machine.
 """
 import json
 import sys
@@ -19,6 +21,7 @@ from kinetic.diagnostics import moments
 from kinetic.grid.radial import RadialGrid
 from kinetic.operators.collision import CollisionOperator
 from kinetic.operators.fokker_planck import FokkerPlanck
+from kinetic.relax_error import companion_preset
 from kinetic.relaxation import PRESETS, relax
 from kinetic.scene import load_scene
 from kinetic.methods.grid import solve
@@ -37,7 +40,8 @@ def main(preset="standard", t_end=120.0):
     t0 = time.process_time()
     times = np.unique(np.concatenate([np.linspace(0, 10, 41), np.linspace(10, t_end, 221)]))
     ds = relax(s, t_end, output_times=times, preset=preset, initial=[3.0, 0.2],
-               progress=lambda t, te, T: marks.append((t, time.process_time() - t0)))
+               progress=lambda t, te, T: marks.append((t, time.process_time() - t0)),
+               errors=False)
     t_relax = time.process_time() - t0
     stats = json.loads(ds.attrs["relax_stats"])
     # the steady state of the same discrete system
@@ -63,6 +67,13 @@ def main(preset="standard", t_end=120.0):
           f"final T: {np.abs(ds.temperature.values / T_ss - 1).max():.1e}")
     print(f"within 1e-6 of it from t* = {t_star:.4g} on; wall time to t*: {wall_star:.2f} s "
           f"= {wall_star / t_steady:.1f} steady solves (goal <= 10)")
+    cp = companion_preset(p, preset)
+    t0 = time.process_time()
+    relax(s, t_end, output_times=times, preset=cp, initial=[3.0, 0.2], errors=False)
+    t_comp = time.process_time() - t0
+    print(f"error bars (kinetic.relax_error): the companion on {cp.points} points to t = "
+          f"{t_end:g}: {t_comp:.2f} s CPU = {t_comp / t_steady:.1f} steady solves "
+          f"({t_comp / t_relax:.2f} of the relaxation)")
     print(f"relaxation's end vs the steady solver: {ds.temperature.values - st.temperature.values}"
           f" (its error {st.temperature_error.values})")
 

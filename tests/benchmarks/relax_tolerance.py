@@ -29,7 +29,8 @@ TIMES = np.unique(np.concatenate([np.linspace(0, 10, 41), np.linspace(10, 30, 21
 
 def run(scene, preset, jumps=None):
     t0 = time.process_time()
-    ds = relax(scene, 30.0, output_times=TIMES, preset=preset, initial=[3.0, 0.2])
+    ds = relax(scene, 30.0, output_times=TIMES, preset=preset, initial=[3.0, 0.2],
+               errors=False)
     st = json.loads(ds.attrs["relax_stats"])
     return ds.temperature_t.values, time.process_time() - t0, st
 
@@ -50,7 +51,7 @@ def regrid_jumps(scene, preset):
 
     loop._regrid = watched
     try:
-        relax(scene, 10.0, preset=preset, initial=[3.0, 0.2])
+        relax(scene, 10.0, preset=preset, initial=[3.0, 0.2], errors=False)
     finally:
         loop._regrid = orig
     return np.array(out)
@@ -62,7 +63,7 @@ def main(argv):
     name = args[0] if args else "standard"
     atols = [float(x) for x in (args[1] if len(args) > 1 else "1e-7,1e-6,1e-5,1e-4").split(",")]
     s = load_scene("paper_default")
-    relax(s, 0.5, preset="quick", initial=[3.0, 0.2])          # compile
+    relax(s, 0.5, preset="quick", initial=[3.0, 0.2], errors=False)      # compile
     ref_name = opts.get("reference", "fine")
     ref_p = replace(PRESETS[ref_name], atol=1e-9, regrid_factor=1.5)
     T_ref, cpu, st = run(s, ref_p)
