@@ -156,6 +156,10 @@ class CartesianPreset:
     defect_extrapolation: float = 0.0  # 1: the defect's grid dependence extrapolated to N
     defect_factor: float = 2.0    # the defect part: this times the (extrapolation's) effect
     refresh_fine: bool = False    # the coarse Jacobian formed again at points[1]'s start
+    anderson: int = 0             # Anderson depth of the Richardson solve on points[1] (0: plain)
+    coarse_anderson: bool = False  # points[0] by Anderson-Richardson too (Newton-Krylov if stalled)
+    scalar_tol: float = 0.0       # Anderson stops once its next correction moves T_i,k by less
+    #                               than this relative (a2: 10x; 0: off)
 
 
 PRESETS = {
@@ -165,7 +169,8 @@ PRESETS = {
                              tol=3e-5, sizing_points=16, c_max=6.5, coarse_points=12,
                              sizing_tol=1e-2, defect=CartesianResolution(4, 1.0, 5.0, 16, 5),
                              quadrature_points=16,
-                             defect_factor=2.0),
+                             defect_factor=2.0, refresh_fine=True, anderson=3,
+                             coarse_anderson=True, max_richardson=15, scalar_tol=1e-5),
     "draft-direct": CartesianPreset(points=(20, 32),
                                     resolution=CartesianResolution(4, 1.5, 5.0, 16, 3), tol=1e-8,
                                     sizing_points=16, c_max=6.5),

@@ -4,13 +4,21 @@
 Stages, grids M < N (the preset's ``points``), the cheap quadrature c (the preset's
 ``resolution``) and the accurate one a (``defect``), ``operators.cartesian_defect``:
 
-1. M x M, cheap quadrature, Newton-Krylov to ``defect_tol[0]`` (two-level preconditioner);
+1. M x M, cheap quadrature, Newton-Krylov to ``defect_tol`` (two-level preconditioner);
 2. the defect d_M = R_a - R_c at that state (one call per quadrature on M x M);
-3. M x M with R_c + d_M = 0 (the preconditioner kept), to ``defect_tol[0]``: X_M;
+3. M x M with R_c + d_M = 0 (the preconditioner kept), to ``defect_tol``: X_M;
 4. the defect d_K on a third grid K < M (``defect_check``) at the state of 3 (one call per
    quadrature on K x K);
 5. N x N with R_c + I d_M = 0 by preconditioned Richardson to ``tol`` (the coarse Jacobian of
-   stage 1 kept): X_N, the result.
+   stage 1 kept, or formed again at the start with ``refresh_fine``): X_N, the result.
+
+With ``anderson`` = m > 0 stage 5 is the Anderson-accelerated Richardson iteration of depth m
+(``solvers.anderson``), and with ``coarse_anderson`` stages 1 and 3 as well (Newton-Krylov
+from its result where it stalls); with ``scalar_tol`` > 0 these iterations also stop once the
+next correction would move no T_i,k by more than ``scalar_tol`` relative (drifts: that times
+the thermal speed, a2: 10x), so that the iteration part below stays about that size. Measured
+(``draft``, CPU s, operator calls of stages 1-5): paper_default 25 -> 19 calls, the bath
+[1.5, 0.5] 36 -> 25 calls (64 x 64: 8 -> 6, of them one of the coarse 12 x 12 grid).
 
 Error budget of every scalar X (the parts in the dataset's ``error_budget``), from the model
 X_N = A_N + E_d, A_N the solution of the accurate quadrature on N x N and E_d the effect of
@@ -56,8 +64,9 @@ import time
 import numpy as np
 
 from .operators.cartesian_defect import carry_defect, quadrature_defect
+from .solvers.anderson import anderson_richardson
 from .solvers.cartesian_two_level import TwoLevelProblem
-from .solvers.newton_krylov import Problem, newton_krylov, preconditioned_richardson
+from .solvers.newton_krylov import NKResult, Problem, newton_krylov, preconditioned_richardson
 
 __all__ = ["defect_pipeline", "PARTS"]
 
@@ -105,6 +114,59 @@ def _newton_correction(problem, x, M):
     return R, LinearOperator((x.size, x.size), matvec=lambda r: delta)
 
 
+def _small(an, scene, grids, tol):
+    """``small(x, g)`` for ``anderson_richardson``: the correction g would move no per-axis
+    temperature by more than ``tol`` relative, no drift by more than ``tol`` times the thermal
+    speed and no a2 by more than 10 ``tol`` (None for tol = 0)."""
+    if not tol:
+        return None
+    off = np.concatenate([[0], np.cumsum([g.points ** 2 for g in grids])])
+
+    def moments(x):
+        return [g.moments(x[off[i]:off[i + 1]].reshape(g.points, g.points), m)
+                for i, (g, m) in enumerate(zip(grids, scene.masses))]
+
+    def small(x, g):
+        a, b = moments(x), moments(x + g)
+        for ma, mb in zip(a, b):
+            T = np.asarray(ma["temperature_axis"], float)
+            if (np.max(np.abs(np.asarray(mb["temperature_axis"]) - T) / T) > tol
+                    or np.max(np.abs(np.asarray(mb["drift"]) - np.asarray(ma["drift"]))
+                              / np.sqrt(T.max())) > tol
+                    or abs(mb["a2"] - ma["a2"]) > 10.0 * tol):
+                return False
+        return True
+    return small
+
+
+def _rule_floor(scal, tol):
+    """The change of each scalar that the stopping rule of ``_small`` at ``tol`` allows."""
+    T = np.asarray(scal["temperature_axis"], float)
+    out = {k: tol * np.abs(np.asarray(scal[k], float)) for k in
+           ("temperature", "temperature_axis", "temperature_ratio") if k in scal}
+    out.update({"a2": np.full_like(np.asarray(scal["a2"], float), 10.0 * tol),
+                "a3": np.full_like(np.asarray(scal["a3"], float), 10.0 * tol),
+                "drift_velocity": tol * np.sqrt(T.max(axis=-1, keepdims=True)) * np.ones_like(T)})
+    return out
+
+
+def _solve_level(an, problem, u0, p, progress):
+    """The M x M solve to ``defect_tol``: Newton-Krylov, or with ``coarse_anderson`` the
+    Anderson-accelerated Richardson iteration (depth ``anderson``, at most ``max_richardson``
+    iterations) and Newton-Krylov from its result where that did not converge."""
+    if not (p.coarse_anderson and p.anderson > 0):
+        return newton_krylov(problem, u0, tol=p.defect_tol, max_newton=30, progress=progress)
+    ra = anderson_richardson(problem, u0, tol=p.defect_tol, max_iter=p.max_richardson,
+                             depth=p.anderson, progress=progress,
+                             small=_small(an, problem.scene, problem.grids, p.scalar_tol))
+    if ra.converged:
+        return ra
+    rk = newton_krylov(problem, ra.u, tol=p.defect_tol, max_newton=30, progress=progress)
+    rk.operator_calls += ra.operator_calls
+    rk.newton_steps += ra.newton_steps
+    return rk
+
+
 def _defect_at(an, scene, drv, theta, drift, K, c_max, pair, state, grids_to):
     """The defect R_b - R_a of the quadrature pair (a, b) on a K x K grid at ``state`` (a
     Solution, transferred), carried to ``grids_to`` (one call per quadrature)."""
@@ -145,8 +207,7 @@ def defect_pipeline(scene, drv, p, theta, drift, start, prog, timer=time.process
         stage(f"defect {M}^2 at the start", 2, t)
         t = timer()
     else:
-        rq = newton_krylov(pc, u0, tol=p.defect_tol, max_newton=30,
-                           progress=prog(f"N={M} cheap"))
+        rq = _solve_level(an, pc, u0, p, prog(f"N={M} cheap"))
         stage(f"{M}^2 cheap", rq.operator_calls + pc.setup_calls, t)
         sq, u0 = _solution(an, scene, grids, rq), rq.u
         t = timer()
@@ -157,8 +218,7 @@ def defect_pipeline(scene, drv, p, theta, drift, start, prog, timer=time.process
         pc.source = cat([x.ravel() for x in d])
     else:
         pc.source = d0
-    rm = newton_krylov(pc, u0, tol=p.defect_tol, max_newton=30,
-                       progress=prog(f"N={M} + defect"))
+    rm = _solve_level(an, pc, u0, p, prog(f"N={M} + defect"))
     stage(f"{M}^2 cheap + defect", rm.operator_calls + (pc.setup_calls if sq is None else 0), t)
     sm = _solution(an, scene, grids, rm)
     if d0 is not None:
@@ -187,14 +247,27 @@ def defect_pipeline(scene, drv, p, theta, drift, start, prog, timer=time.process
     t = timer()
     pn = TwoLevelProblem(scene, gn, opn, fpn, source=dn, coarse=coarse,
                          K=None if p.refresh_fine else pc.K)
-    seen, show = [], prog(f"N={N} + defect")
+    seen, show, iterates = [], prog(f"N={N} + defect"), []
 
     def record(k, r):
         seen.append(r)
         if show is not None:
             show(k, r)
-    rn = preconditioned_richardson(pn, an.transfer_start(sm)(gn), tol=p.tol,
-                                   max_iter=p.max_richardson, progress=record)
+    if p.anderson > 0:
+        inner = _small(an, scene, gn, p.scalar_tol)
+
+        def small(x, g):
+            # the scalars of every iterate: the last Anderson step's change enters the
+            # iteration part (its last correction alone can miss the remaining error)
+            iterates.append(an.scalars(scene, _solution(an, scene, gn, NKResult(
+                pn.split(x), True, 0.0, 0, 0, 0, ""))))
+            return inner is not None and inner(x, g)
+        rn = anderson_richardson(pn, an.transfer_start(sm)(gn), tol=p.tol,
+                                 max_iter=p.max_richardson, depth=p.anderson, progress=record,
+                                 small=small)
+    else:
+        rn = preconditioned_richardson(pn, an.transfer_start(sm)(gn), tol=p.tol,
+                                       max_iter=p.max_richardson, progress=record)
     rich_calls = rn.operator_calls
     # contraction of the last iterations (max residuals), bounded to [0.1, 0.9]; 0.5 after
     # one iteration or a Newton fallback
@@ -215,6 +288,10 @@ def defect_pipeline(scene, drv, p, theta, drift, start, prog, timer=time.process
     stage(f"{N}^2 cheap + defect", rich_calls + nk_calls + pn.setup_calls, t)
     sn = _solution(an, scene, gn, rn)
     scal_m, scal_n = an.scalars(scene, sm), an.scalars(scene, sn)
+    # stopped on the observables: the next correction is bounded by the stopping rule only
+    # where it was computed, so the iteration part is at least that rule's tolerance
+    floor = {} if not (p.scalar_tol and rn.residual >= p.tol) else _rule_floor(scal_n,
+                                                                               p.scalar_tol)
     if ext != 0.0:
         # the extrapolated part of the defect as a first-order correction of the scalars (as
         # a source it makes the 64 x 64 equations stall: the difference of the two coarse
@@ -236,9 +313,12 @@ def defect_pipeline(scene, drv, p, theta, drift, start, prog, timer=time.process
         "defect": {k: p.defect_factor * v for k, v in
                    _effect(an, scene, sn, Mn, cat([x.ravel() for x in change])).items()},
         "quadrature": quad,
-        "iteration": {k: v / (1.0 - rho) for k, v in
+        "iteration": {k: np.maximum(v, floor.get(k, 0.0)) / (1.0 - rho) for k, v in
                       _effect(an, scene, sn, Mi, last).items()},
     }
+    if rn.converged and len(iterates) > 1 and nk_calls == 0:
+        parts["iteration"] = {k: np.maximum(v, np.abs(iterates[-1][k] - iterates[-2][k]))
+                              for k, v in parts["iteration"].items()}
     err = {k: sum(parts[q][k] for q in PARTS) for k in scal_n}
     calls = sum(s[1] for s in stages)
     return [sm, sn], scal_n, err, parts, calls, stages
