@@ -2,6 +2,8 @@
 
     NUMBA_NUM_THREADS=1 python tests/benchmarks/cartesian_operator_cost.py [--quick | --solve-only]
         [--draft-pipeline]
+    NUMBA_NUM_THREADS=1 python tests/benchmarks/cartesian_operator_cost.py --preset [NAME]
+        [--bath]
 
 Binary mixture ``paper_default`` (4 ordered pairs), Maxwellians at the closure temperatures.
 Prints per setting: nodes per species, gain samples per node and pair, CPU time per call
@@ -10,7 +12,9 @@ per sample. Then the binary mixture solved at 64 x 64 per species (``solve_64``)
 calls, Newton and GMRES iterations and CPU time per stage, the total, and T_i and a2 against
 the radial solver's fine preset (``--solve-only``: that part alone; the quick quadrature
 with the 32 x 32 quadrature defect, or with ``--draft-pipeline`` the draft quadrature at both
-levels).
+levels). ``--preset``: ``anisotropic.solve`` with the preset NAME (``draft``, the default of
+``kinetic run``), on paper_default or with ``--bath`` on its bath [1.5, 0.5]: CPU time of the
+whole solve (dataset included), the stage table, T_i per axis and a2 with their error bars.
 """
 import sys
 import time
@@ -133,13 +137,40 @@ ACCURATE = CartesianResolution(4, 1.0, 5.0, 16, 5)
 paper_default (partner points per thermal speed and impact points dominate)."""
 
 
+def solve_preset(name="draft", bath=False):
+    """``anisotropic.solve(scene, name)``: CPU time, the stage table and the scalars."""
+    import json
+
+    sc = load_scene("paper_default")
+    if bath:
+        sc = sc.with_fields({"bath.temperature": [1.5, 0.5]})
+    t0 = time.process_time()
+    ds = an.solve(sc, name)
+    total = time.process_time() - t0
+    print(f"preset {name}, {'bath [1.5, 0.5]' if bath else 'paper_default'}")
+    print("| stage | operator calls | CPU s |")
+    print("|---|---|---|")
+    for stage, calls, t in json.loads(ds.attrs["stages"]):
+        print(f"| {stage} | {calls} | {'' if t is None else f'{t:.2f}'} |")
+    print(f"total CPU time of anisotropic.solve: {total:.1f} s")
+    fmt = {"float": "{:.3e}".format}
+    for k in ("temperature_axis", "a2"):
+        print(f"{k} = {np.array2string(ds[k].values.ravel(), precision=8)} +- "
+              f"{np.array2string(ds[k + '_error'].values.ravel(), formatter=fmt)}")
+
+
 if __name__ == "__main__":
     from threadpoolctl import threadpool_limits
 
     # one BLAS thread, as in ``anisotropic.solve``: SuperLU's multithreaded BLAS inflated the
     # CPU time of the 64 x 64 stage (5.7 s against 0.11 s for the same factorisations)
     threadpool_limits(limits=1, user_api="blas")
-    if "--solve-only" in sys.argv:
+    if "--preset" in sys.argv:
+        i = sys.argv.index("--preset")
+        arg = sys.argv[i + 1] if len(sys.argv) > i + 1 and not sys.argv[i + 1].startswith("--") \
+            else "draft"
+        solve_preset(arg, "--bath" in sys.argv)
+    elif "--solve-only" in sys.argv:
         solve_64(load_scene("paper_default"),
                  "draft" if "--draft-pipeline" in sys.argv else "defect")
     else:
