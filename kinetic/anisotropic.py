@@ -190,7 +190,7 @@ quadrature check. ``draft`` iterates by Anderson-accelerated Richardson with a s
 observables (``anderson``, ``coarse_anderson``, ``scalar_tol``) and forms the coarse Jacobian
 again at the 64 x 64 start (``refresh_fine``): CPU time of ``anisotropic.solve``, medians of 3
 on a loaded 2-core machine, paper_default 11.4 -> 10.4 s, the bath [1.5, 0.5] 17.8 -> 13.0 s,
-the scalars within 1e-5 of the plain iteration's. On the bath T_i,k still miss the accurate
+T_i within 1.1e-5 (relative) of the plain iteration's. On the bath T_i,k still miss the accurate
 quadrature's 96 x 96 solution by -4.7e-4 to -1.8e-3 (relative, inside their bars): the cheap
 quadrature's defect changes from 32 x 32 to 64 x 64 (a spike two grid spacings wide at the
 nodes next to the partner's drift, and a smooth part), which carrying it by interpolation
