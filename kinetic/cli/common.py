@@ -92,7 +92,19 @@ def block_dask() -> bool:
     if "dask" in sys.modules:
         return False
     sys.modules["dask"] = None     # the import system's "not importable" marker
+    _forget_dask_probe()
     return True
+
+
+def _forget_dask_probe() -> None:
+    """Clear xarray's cached answer to "is dask installed?" (``module_available`` is an
+    ``lru_cache``), if xarray is imported: a True cached before :func:`block_dask` would make
+    xarray import ``dask.base`` past the block (seen when a command runs in a process that used
+    xarray before, e.g. a test)."""
+    utils = sys.modules.get("xarray.namedarray.utils")
+    probe = getattr(utils, "module_available", None)
+    if hasattr(probe, "cache_clear"):
+        probe.cache_clear()
 
 
 def unblock_dask() -> None:
@@ -100,6 +112,7 @@ def unblock_dask() -> None:
     xarray's record that dask was not importable."""
     if sys.modules.get("dask", 0) is None:
         del sys.modules["dask"]
+    _forget_dask_probe()
     pycompat = sys.modules.get("xarray.namedarray.pycompat")
     cache = getattr(pycompat, "_cached_duck_array_modules", None)
     if isinstance(cache, dict):

@@ -15,6 +15,9 @@ def add_arguments(p) -> None:
                    "(default: the scene's [grid] preset, else standard)")
     p.add_argument("--outputs", type=int, default=None,
                    help="number of equally spaced output times (default 101)")
+    p.add_argument("--no-error-bars", action="store_true",
+                   help="skip the companion relaxation on a coarser grid that gives the time "
+                        "series their error bars (about 0.3-0.4 of the run's cost)")
     p.add_argument("--overwrite", action="store_true",
                    help="write a result with status 1 over an existing output file")
 
@@ -36,7 +39,8 @@ def main(args) -> int:
         times = np.linspace(0.0, args.time, args.outputs)
     try:
         ds = solve(scene, method="relax", time=args.time, output_times=times,
-                   preset=args.preset, progress=progress_enabled(args))
+                   preset=args.preset, progress=progress_enabled(args),
+                   errors=not args.no_error_bars)
     except (SolverError, ValueError) as exc:
         raise UserError(str(exc)) from None
     from ..report import summary

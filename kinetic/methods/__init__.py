@@ -126,9 +126,11 @@ register(Method(
 register(Method(
     "relax", "kinetic.methods.relax_run:run",
     "time relaxation of the homogeneous equation on radial grids (implicit BDF)",
-    options=("time", "output_times", "preset", "progress", "steady_tol"),
+    options=("time", "output_times", "preset", "progress", "steady_tol", "errors"),
     uncertainty=("_error",),
-    uncertainty_text="<name>_error of the final state (integrator tolerance and grid)",
+    uncertainty_text="<name>_error of the time series: 3 x the largest later difference to a "
+                     "companion relaxation on a coarser grid, plus the integrator tolerance "
+                     "(kinetic.relax_error); the final state's as the steady solver's",
     style=dict(ls="-", marker=None, label="kinetic relaxation"), compare=False,
     applies=_relax_applies))
 register(Method(

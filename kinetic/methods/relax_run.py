@@ -5,9 +5,11 @@ from __future__ import annotations
 __all__ = ["run"]
 
 
-def run(scene, time=None, output_times=None, preset=None, progress=None, steady_tol=None):
+def run(scene, time=None, output_times=None, preset=None, progress=None, steady_tol=None,
+        errors=True):
     """Relax ``scene`` to ``time`` (reduced units; required).  progress: None/False (none),
-    True (a line on stderr) or callable(t, t_end, temperatures)."""
+    True (a line on stderr) or callable(t, t_end, temperatures); errors: the time series' error
+    bars from a coarser companion relaxation (:mod:`kinetic.relax_error`; False skips it)."""
     from ..errors import SolverError
     if time is None:
         raise SolverError("method 'relax' needs time = the end of the run (reduced units)")
@@ -18,4 +20,4 @@ def run(scene, time=None, output_times=None, preset=None, progress=None, steady_
         progress = None
     preset = preset or (scene.grid or {}).get("preset", "standard")
     return relax(scene, float(time), output_times=output_times, preset=preset,
-                 progress=progress, steady_tol=steady_tol)
+                 progress=progress, steady_tol=steady_tol, errors=bool(errors))
