@@ -221,21 +221,25 @@ def test_balance_identities_of_the_bath_maxwellian_vanish():
 
 
 def test_marginal_pdfs_of_a_maxwellian_are_unit_gaussians():
+    """Exact bin averages (from the error function) of the unit Gaussian and of 2 c exp(-c^2):
+    the interpolant of a Maxwellian is exact, so only the quadratures' errors remain (the
+    earlier sub-sampled histograms aliased by 1-2 %)."""
+    from scipy.special import erf
+
     from kinetic.dataset import COMPONENT_EDGES, SPEED_EDGES
 
+    E, S = COMPONENT_EDGES, SPEED_EDGES
     g = CartesianGrid(24, (0.3, 0.0), (1.3, 0.8), 6.5)
     u = g.maxwellian_log(1.0, 1.0, [0.845, 0.32], (0.3, 0.0))
     mom = g.moments(u, 1.0)
-    px, py = g.component_pdfs(u, 1.0, mom, COMPONENT_EDGES)
-    z = 0.5 * (COMPONENT_EDGES[1:] + COMPONENT_EDGES[:-1])
-    gauss = np.exp(-z ** 2 / 2) / np.sqrt(2 * np.pi)
-    # bin averages of the Gaussian (midpoint value + curvature), sampling error ~1/32
-    assert np.max(np.abs(px - gauss)) < 1e-2 and np.max(np.abs(py - gauss)) < 1e-2
+    px, py = g.component_pdfs(u, 1.0, mom, E)
+    gauss = 0.5 * np.diff(erf(E / np.sqrt(2))) / np.diff(E)
+    assert np.max(np.abs(px - gauss)) < 1e-6 and np.max(np.abs(py - gauss)) < 1e-6
     g = CartesianGrid(24, (0.3, 0.0), (1.3, 1.3), 6.5)      # isotropic: pdf 2 c exp(-c^2)
     u = g.maxwellian_log(1.0, 1.0, 0.845, (0.3, 0.0))
-    ps = g.speed_pdf(u, 1.0, g.moments(u, 1.0), SPEED_EDGES)
-    c = 0.5 * (SPEED_EDGES[1:] + SPEED_EDGES[:-1])
-    assert np.max(np.abs(ps - 2 * c * np.exp(-c ** 2))) < 2e-2
+    ps = g.speed_pdf(u, 1.0, g.moments(u, 1.0), S)
+    exact = -np.diff(np.exp(-S ** 2)) / np.diff(S)
+    assert np.max(np.abs(ps - exact)[S[1:] < 4.0]) < 1e-6
 
 
 def test_nonlocal_jacobian_matches_finite_differences():

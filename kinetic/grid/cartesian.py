@@ -125,25 +125,54 @@ class CartesianGrid:
         """Sub-samples per cell so that about ``per_bin`` fall into every bin along an axis."""
         return int(max(4, np.ceil(per_bin * h / (unit * np.diff(edges).min()))))
 
-    def component_pdfs(self, u, mass, mom, edges):
-        """Bin-averaged marginal pdfs of (v_k - u_k) / sqrt(T_k / m) for k = x, y (each axis
-        scaled by its own temperature; ``mom`` from :meth:`moments`); the interpolant is
-        sampled finely enough along k that every bin holds several samples."""
+    def component_pdfs(self, u, mass, mom, edges, gauss_points=4):
+        """Bin-averaged marginal pdfs of z = (v_k - u_k) / sqrt(T_k / m) for k = x, y (each axis
+        scaled by its own temperature; ``mom`` from :meth:`moments`).
+
+        The marginal of the interpolant, p_k(v_k) = int f dv_l / n, is taken with the nodes'
+        rule along the other axis l (on a node line the tensor interpolant is the 1-D one along
+        k, and the rule is the one that defines n) and averaged over every bin by
+        ``gauss_points``-point Gauss-Legendre, zero beyond the grid's outer cell faces.  (A
+        histogram of an evenly spaced sub-sampling, the earlier method, aliases: its bins hold
+        n or n + 1 samples, a relative error of about 1/n, 1.6 % at the centre of a Maxwellian
+        with 32 samples per bin; this one is exact for a Maxwellian to ~1e-12.)"""
         T = mom["temperature_axis"]
+        gx, gw = np.polynomial.legendre.leggauss(int(gauss_points))
+        lo, width = edges[:-1], np.diff(edges)
+        z = lo[:, None] + 0.5 * width[:, None] * (gx[None, :] + 1.0)       # (bins, gauss)
+        ax = self.axes
         out = []
         for k in range(2):
             unit = np.sqrt(T[k] / mass)
-            subs = [4, 4]
-            subs[k] = self._sub(self.h[k], unit, edges, 32)
-            XS, YS, w = self._subsample(u, *subs)
-            z = ((XS, YS)[k] - mom["drift"][k]) / unit
-            out.append(np.histogram(z.ravel(), edges, weights=w.ravel())[0] / np.diff(edges))
+            vk = (mom["drift"][k] + unit * z).ravel()
+            other = ax[1 - k]
+            V, O = np.meshgrid(vk, other, indexing="ij")
+            xy = (V, O) if k == 0 else (O, V)
+            f = np.exp(self.log_f(u, *xy))
+            inside = np.abs(vk - self.centre[k]) <= 0.5 * self.points * self.h[k]
+            marg = np.where(inside, f.sum(axis=1) * self.h[1 - k], 0.0)
+            n = self.weight * np.exp(u).sum()
+            p = (unit * marg / n).reshape(z.shape)
+            out.append(0.5 * (p * gw[None, :]).sum(axis=1))
         return tuple(out)
 
-    def speed_pdf(self, u, mass, mom, edges):
-        """Bin-averaged pdf of the reduced speed c = |v - u| / sqrt(2 T / m)."""
+    def speed_pdf(self, u, mass, mom, edges, gauss_points=4, angles=64):
+        """Bin-averaged pdf of the reduced speed c = |v - u| / sqrt(2 T / m): the interpolant
+        integrated over the circle of radius c about the drift (``angles`` equally spaced
+        directions, the trapezoidal rule: spectrally accurate for a periodic integrand), zero
+        outside the grid's outer cell faces, averaged over every bin by ``gauss_points``-point
+        Gauss-Legendre (exact for a Maxwellian to ~1e-12; the earlier sub-sampled histogram
+        aliased by about 1 %)."""
         unit = np.sqrt(2 * mom["temperature"] / mass)
-        XS, YS, w = self._subsample(u, self._sub(self.h[0], unit, edges, 8),
-                                    self._sub(self.h[1], unit, edges, 8))
-        c = np.hypot(XS - mom["drift"][0], YS - mom["drift"][1]) / unit
-        return np.histogram(c.ravel(), edges, weights=w.ravel())[0] / np.diff(edges)
+        gx, gw = np.polynomial.legendre.leggauss(int(gauss_points))
+        lo, width = edges[:-1], np.diff(edges)
+        c = (lo[:, None] + 0.5 * width[:, None] * (gx[None, :] + 1.0)).ravel()
+        phi = 2.0 * np.pi * np.arange(int(angles)) / int(angles)
+        X = mom["drift"][0] + unit * c[:, None] * np.cos(phi)[None, :]
+        Y = mom["drift"][1] + unit * c[:, None] * np.sin(phi)[None, :]
+        half = 0.5 * self.points * self.h
+        inside = (np.abs(X - self.centre[0]) <= half[0]) & (np.abs(Y - self.centre[1]) <= half[1])
+        f = np.where(inside, np.exp(self.log_f(u, X, Y)), 0.0)
+        n = self.weight * np.exp(u).sum()
+        p = (2.0 * np.pi * unit * unit * c * f.mean(axis=1) / n).reshape(lo.size, gx.size)
+        return 0.5 * (p * gw[None, :]).sum(axis=1)
