@@ -243,3 +243,27 @@ def test_anisotropic_bath_against_dsmc():
               mc["a2_stderr"].values)]
     for a, ea, b, eb in pairs:
         assert np.all(np.abs(a - b) < 3 * np.hypot(ea, eb))
+
+
+def test_pdfs_of_a_bi_maxwellian_are_exact():
+    """Exact bin averages (from the error function) of the unit Gaussian for the parallel and a
+    perpendicular component of a drifting bi-Maxwellian, and of the 3-D speed pdf
+    4 c^2 exp(-c^2) / sqrt(pi) for an isotropic one: the interpolant is exact for these, so
+    only the quadratures' errors remain (the sub-sampled histograms used before aliased)."""
+    from scipy.special import erf
+
+    from kinetic.dataset import COMPONENT_EDGES as E
+    from kinetic.dataset import SPEED_EDGES as S
+    from kinetic.grid.axisymmetric import AxisymmetricGrid
+
+    g = AxisymmetricGrid(24, 0.3, (1.3, 0.9), 6.5, perp_points=20)
+    u = g.maxwellian_log(1.0, 1.0, (0.845, 0.405), 0.3)
+    pz, px = g.component_pdfs(u, 1.0, g.moments(u, 1.0), E)
+    gauss = 0.5 * np.diff(erf(E / np.sqrt(2))) / np.diff(E)
+    assert np.max(np.abs(pz - gauss)) < 1e-10
+    assert np.max(np.abs(px - gauss)) < 2e-5       # T_perp's radial rule: 5e-6 relative
+    g = AxisymmetricGrid(24, 0.3, (1.3, 1.3), 6.5)
+    u = g.maxwellian_log(1.0, 1.0, (0.845, 0.845), 0.3)
+    ps = g.speed_pdf(u, 1.0, g.moments(u, 1.0), S)
+    exact = np.diff(erf(S) - 2 * S * np.exp(-S ** 2) / np.sqrt(np.pi)) / np.diff(S)
+    assert np.max(np.abs(ps - exact)[S[1:] < 4.0]) < 1e-5
