@@ -22,6 +22,14 @@ Second change: the rate's ``jac`` may return the right-hand side at the same poi
 Jacobian (``jac_with_rhs``); the first Newton evaluation after a new Jacobian, taken at the same
 predicted state, then reuses it.
 
+Third change (optional, ``lu_scale``): the iteration matrix I - c J is factorised as
+W^-1 (I - c J) W, W = diag(lu_scale(y)) at the current state, and each correction solved as
+W (W^-1 (I - c J) W)^-1 W^-1 b: the same correction in exact arithmetic. With unknowns of very
+different sizes (f itself at nodes where f ~ 1e-25 next to ln f ~ 1 elsewhere, kinetic.relax_vars)
+and a dense row and column (the cooling frame's ln lambda), partial pivoting on the unscaled matrix
+leaves rounding errors of eps times the large unknowns in the small ones, far above their
+tolerance; scaled by f at those nodes, the matrix is the well-conditioned one of ln f.
+
 The code of ``_step_impl`` follows scipy 1.17 (scipy/integrate/_ivp/bdf.py, BSD licence) line by
 line except for the Newton iteration. ``_step_impl`` is longer than 80 lines because it is
 scipy's step as scipy writes it, so that the two can be compared line by line.
@@ -55,10 +63,27 @@ class RelaxBDF(BDF):
                 self._cached = None if r is None else (np.array(y, copy=True),
                                                        np.asarray(r, float))
                 return J
+        lu_scale = kw.pop("lu_scale", None)
         super().__init__(fun, t0, y0, t_bound, jac=jac, **kw)
         self.newton_tol = NEWTON_TOL
         self.crate = 1.0
         self.newton_iterations = 0
+        if lu_scale is not None:
+            self._scale_lu(lu_scale)
+
+    def _scale_lu(self, lu_scale):
+        """Newton's linear systems solved in the variables x / w, w = lu_scale(y) at the
+        factorisation (module docstring, third change): the same solution in exact arithmetic."""
+        lu, solve_lu = self.lu, self.solve_lu
+
+        def lu_scaled(A):
+            w = np.asarray(lu_scale(self.y), float)
+            return lu(A * (w[None, :] / w[:, None])), w
+
+        def solve_scaled(LU, b):
+            return LU[1] * solve_lu(LU[0], b / LU[1])
+
+        self.lu, self.solve_lu = lu_scaled, solve_scaled
 
     def _rhs(self, t, y):
         if self._cached is not None:

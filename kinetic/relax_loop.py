@@ -49,7 +49,7 @@ def _new_solver(scene, rate, y, t, t_end, h, p, mixed):
     z = mr.to_z(y)
     solver = RelaxBDF(mr, t, z, t_end, rtol=1e-12, atol=mr.atol(atol_y, z),
                       jac_with_rhs=mr.jac_with_rhs, first_step=min(h, t_end - t),
-                      vectorized=False)
+                      vectorized=False, lu_scale=mr.lu_scale if mr.any and rate.comoving else None)
     solver.atol = mr.atol(atol_y, z, solver.D[1])
     return mr, solver
 

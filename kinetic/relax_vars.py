@@ -95,6 +95,11 @@ class MixedRate:
         r[self.F] *= z[self.F]
         return (None if bad.any() else r), J
 
+    def lu_scale(self, z):
+        """Scale of the unknowns for Newton's linear systems (kinetic.relax_bdf): |z_a| on F,
+        1 elsewhere, which makes W^-1 (I - c J) W the matrix of ln f."""
+        return np.where(self.F, np.maximum(np.abs(z), 1e-300), 1.0)
+
     def atol(self, tol, z, dz=None):
         """Absolute tolerances of z from those of ln f: tol_a |z_a| on F, with |z_a| the larger
         of the state and its first-order prediction ``z + dz`` (the filling of a node within
