@@ -30,7 +30,10 @@ law and the freely cooling state come out without the grid ever losing the gas.
 
 Integrator: scipy.integrate.BDF (variable order 1-5, adaptive, error-controlled) with the exact
 Jacobian and a Newton iteration that may stop after one correction (kinetic.relax_bdf), driven
-step by step (kinetic.relax_loop). Output times are interpolated with its dense
+step by step (kinetic.relax_loop); in the cooling frame, while f is the unknown at the filling
+nodes, Newton's linear systems are solved scaled by f there (kinetic.relax_vars.MixedRate.lu_scale:
+unscaled, the dense ln lambda row and column left rounding errors far above the tolerance of
+nodes with f ~ 1e-25 and a two-temperature mixture stalled). Output times are interpolated with its dense
 output. In the first collision times the filling nodes carry f instead of ln f
 (kinetic.relax_vars); a driven relaxation ends with its linearisation about the steady state
 once the remainder is below the tolerance (kinetic.relax_tail). When a species' temperature
