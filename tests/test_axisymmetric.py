@@ -267,3 +267,32 @@ def test_pdfs_of_a_bi_maxwellian_are_exact():
     ps = g.speed_pdf(u, 1.0, g.moments(u, 1.0), S)
     exact = np.diff(erf(S) - 2 * S * np.exp(-S ** 2) / np.sqrt(np.pi)) / np.diff(S)
     assert np.max(np.abs(ps - exact)[S[1:] < 4.0]) < 1e-5
+
+
+#: the force test's grids: the standard quadrature (its refined check included) on the grids
+#: of the quick preset, no sizing pass (the closure places the grids at small force)
+FORCE_TEST_PRESET = ax.AxisymmetricPreset(points=(12, 16), sizing_points=0)
+
+
+@pytest.mark.slow
+def test_force_against_dsmc_and_closure_mobility():
+    """spheres_3d with the force (0, 0, 0.1) on the light species (linear response, drift about
+    half its thermal speed): T_par, T_perp, the drift along z and a2 of both species against
+    the DSMC of the same scene within 3 combined errors (a reversed or doubled force term moves
+    the drifts by 100 % against errors below 1 %); the mobility u_i / F against the closure's
+    Maxwellian linear response within 3 % (grid -1.0 % and +0.1 % at the standard preset,
+    tests/benchmarks/axisymmetric_force.py)."""
+    from benchmarks.axisymmetric_force import closure_reference, comparison_rows, forced_scene
+    from dsmc_check import homogeneous
+
+    F = 0.1
+    sc = forced_scene(F)
+    grid = ax.solve(sc, preset=FORCE_TEST_PRESET)
+    mc = homogeneous.run(sc, particles=20000, time=800 * sc.mean_free_time(), seed=1,
+                         progress=False)
+    for name, species, a, ea, b, eb in comparison_rows(sc, grid, mc):
+        assert abs(a - b) < 3 * np.hypot(ea, eb), (name, species, a, ea, b, eb)
+    mob = grid["mobility"].values[0, 0], grid["drift_velocity"].values[1, 0] / F
+    M = closure_reference(sc)[:, 0]
+    assert np.all(np.abs(np.array(mob) / M - 1) < 0.03), (mob, M)
+    assert np.isnan(grid["mobility"].values[1, 0])      # no force on the heavy species
