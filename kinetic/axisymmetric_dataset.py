@@ -13,7 +13,8 @@ from dataclasses import asdict
 import numpy as np
 
 from .anisotropic_dataset import add_axis_scalars, add_node_grid, steady_status
-from .dataset import add_reduced_speed_coords, new_dataset, set_status, set_var
+from .dataset import (STATUS_NOT_CONVERGED, add_reduced_speed_coords, new_dataset, set_status,
+                      set_var)
 from .grid.axisymmetric import AxisymmetricGrid
 
 __all__ = ["axisymmetric_dataset"]
@@ -27,13 +28,20 @@ def axisymmetric_dataset(scene, drv, p, preset, sols, best, err, grid_err, quad_
 
     fine = sols[-1]
     status, msgs, depth = steady_status(sols, AxisymmetricGrid.cap, eres, best)
+    if not p.quadrature_check:
+        # measured (spheres_3d, a force 0.1 on the light species): quick's bars without the
+        # quadrature part missed T_perp by 3.8 errors against the DSMC
+        status = max(status, STATUS_NOT_CONVERGED)
+        msgs.append("the error bars hold the grid part only: this preset has no quadrature "
+                    "check, whose error can exceed them (use the standard preset)")
     ds = new_dataset(scene, "grid")
     add_reduced_speed_coords(ds)
     ds.coords["axis"] = ("axis", ["parallel", "perpendicular"])
     ds["axis"].attrs = {"long_name": "velocity direction (parallel: the z axis; perpendicular: "
                                      "one Cartesian component across it)", "units": "1"}
     comment = ("sqrt(grid^2 + quadrature^2): grid = change between the two grids, quadrature = "
-               "change under refined quadrature")
+               "change under refined quadrature" if p.quadrature_check else
+               "grid = change between the two grids (no quadrature check in this preset)")
     add_axis_scalars(ds, best, err, drv, comment, "direction")
     set_var(ds, "momentum_residual", ("species", "axis"), np.stack([mres, 0 * mres], 1),
             long_name="relative residual of the exact momentum balance (weak form; the "

@@ -296,3 +296,13 @@ def test_force_against_dsmc_and_closure_mobility():
     M = closure_reference(sc)[:, 0]
     assert np.all(np.abs(np.array(mob) / M - 1) < 0.03), (mob, M)
     assert np.isnan(grid["mobility"].values[1, 0])      # no force on the heavy species
+
+
+def test_preset_without_quadrature_check_says_its_bars_are_incomplete():
+    """quick has no quadrature check: its bars hold the grid part only (at a force 0.1 they
+    missed T_perp by 3.8 errors against the DSMC), so the result says so and is not status 0."""
+    sc = load_scene("spheres_3d").with_field("bath.temperature", [0.8, 0.8, 1.4])
+    ds = ax.solve(sc, "quick", points=(8, 10))
+    assert int(ds["status"]) >= 1
+    assert "no quadrature check" in ds.attrs["message"]
+    assert "no quadrature check" in ds["temperature_axis_error"].attrs["comment"]
