@@ -9,7 +9,7 @@ u_i = ln f_i on one ``grid.axisymmetric.AxisymmetricGrid`` per species; operator
 ``operators.axisymmetric_collision`` and ``operators.axisymmetric_fp``; the steady residual and
 the Newton-Krylov solver of the Cartesian pipeline (``solvers.newton_krylov``: the same
 relative residual, local sparse preconditioner, pseudo-transient fallback) through
-``AxisymmetricProblem`` (node weights per node instead of one cell area).
+``Problem`` (whose grids give their own node weights).
 
 Pipeline of ``solve``: closure temperatures -> sizing solve on a coarse grid (centres every
 grid at the computed drift, scales it to the computed T_par, T_perp) -> two final grids, each
@@ -38,7 +38,7 @@ from .operators.axisymmetric_fp import AxisymmetricFokkerPlanck
 from .scene import SceneError
 from .solvers.newton_krylov import Problem, newton_krylov
 
-__all__ = ["solve", "driving", "build", "AxisymmetricProblem", "AxisymmetricPreset", "PRESETS",
+__all__ = ["solve", "driving", "build", "AxisymmetricPreset", "PRESETS",
            "balance_residuals", "closure_mobility"]
 
 
@@ -116,30 +116,6 @@ def closure_mobility(scene, temperatures, drv: Driving) -> np.ndarray:
     return np.linalg.solve(A, np.diag(n))
 
 
-class AxisymmetricProblem(Problem):
-    """``newton_krylov.Problem`` on axisymmetric grids: the same residual
-    R_i = (J_i + FP_i f_i) / (nu_i f_i) + (sum W f_i - n_i) / n_i with node weights W."""
-
-    def __init__(self, scene, grids, op, fps):
-        super().__init__(scene, grids, op, fps)
-        self.sizes = [int(np.prod(g.shape)) for g in grids]
-        self.off = np.concatenate([[0], np.cumsum(self.sizes)])
-
-    def split(self, x):
-        return [x[self.off[i]:self.off[i + 1]].reshape(g.shape)
-                for i, g in enumerate(self.grids)]
-
-    def residual(self, x):
-        u = self.split(x)
-        Q, nu, gain = self.op.evaluate(u)
-        R = []
-        for i, ui in enumerate(u):
-            f = np.exp(ui)
-            mass = ((self.grids[i].weight * f).sum() - self.n[i]) / self.n[i]
-            R.append(((Q[i] + self.fps[i].evaluate(ui)) / (nu[i] * f) + mass).ravel())
-        return np.concatenate(R), (nu, gain)
-
-
 @dataclass(frozen=True)
 class AxisymmetricPreset:
     points: tuple = (16, 24)       # nodes along the axis; perp_ratio of them in v_perp
@@ -192,7 +168,7 @@ MAX_STEP = 40.0
 def solve_on(scene, drv, theta, drift, points, c_max, res, u_start, tol, perp_ratio=1.0,
              max_newton=30, progress=None, max_step=MAX_STEP) -> Solution:
     grids, op, fps = build(scene, drv, theta, drift, points, c_max, res, perp_ratio)
-    problem = AxisymmetricProblem(scene, grids, op, fps)
+    problem = Problem(scene, grids, op, fps)
     r = newton_krylov(problem, u_start(grids), tol=tol, max_newton=max_newton,
                       progress=progress, max_step=max_step)
     mom = [g.moments(ui, m) for g, ui, m in zip(grids, r.u, scene.masses)]

@@ -16,6 +16,7 @@ from kinetic.operators.axisymmetric_collision import (AxisymmetricCollisionOpera
                                                       AxisymmetricResolution, weak_moments)
 from kinetic.operators.axisymmetric_fp import AxisymmetricFokkerPlanck
 from kinetic.scene import SceneError, load_scene
+from kinetic.solvers.newton_krylov import Problem
 
 TINY = AxisymmetricResolution(partner=2, panel_width=2.0, partner_range=6.0, polar=4,
                               azimuth=2, impact=2, impact_azimuths=3)
@@ -88,7 +89,7 @@ def test_elastic_maxwellian_with_bath_whatever_the_grid(N, ratio):
     drv = ax.driving(sc)
     grids, op, fps = ax.build(sc, drv, [[0.7, 1.3], [1.1, 0.9]], [0.0, 0.0], N, 6.0, TINY,
                               perp_ratio=ratio)
-    prob = ax.AxisymmetricProblem(sc, grids, op, fps)
+    prob = Problem(sc, grids, op, fps)
     u = [g.maxwellian_log(n, m, 1.0) for g, n, m in zip(grids, sc.densities, sc.masses)]
     x = np.concatenate([a.ravel() for a in u])
     R, _ = prob.residual(x)

@@ -98,6 +98,10 @@ class AxisymmetricGrid:
         return self.h[0] * np.broadcast_to(radial_weights(self.shape[1], self.h[1]),
                                            self.shape).copy()
 
+    def mass(self, f: np.ndarray) -> float:
+        """Number density sum_ab W_ab f_ab of nodal values ``f``."""
+        return (self.weight * f).sum()
+
     @staticmethod
     def cap(u: np.ndarray) -> float:
         """Cap of the extrapolated ln f: one e-fold above the largest value on the grid's outer

@@ -64,6 +64,15 @@ class CartesianGrid:
         """Cell area h_x h_y: the weight of every node in moments and the mass."""
         return float(self.h[0] * self.h[1])
 
+    @property
+    def shape(self) -> tuple:
+        """Nodes per axis (x, y)."""
+        return (int(self.points), int(self.points))
+
+    def mass(self, f: np.ndarray) -> float:
+        """Number density sum_ab W f_ab of nodal values ``f``."""
+        return self.weight * f.sum()
+
     @staticmethod
     def cap(u: np.ndarray) -> float:
         """Cap of the extrapolated ln f: one e-fold above the largest value on the boundary ring

@@ -32,19 +32,20 @@ class NKResult:
 
 
 class Problem:
-    """Residual of the discrete steady equations on given grids and operators."""
+    """Residual of the discrete steady equations on given grids and operators (Cartesian or
+    axisymmetric: any grid with ``shape`` and ``mass(f)``)."""
 
     def __init__(self, scene, grids, op, fps, source=None):
         self.grids, self.op, self.fps = grids, op, fps
         self.n = scene.densities
-        self.sizes = [g.points ** 2 for g in grids]
+        self.sizes = [int(np.prod(g.shape)) for g in grids]
         self.off = np.concatenate([[0], np.cumsum(self.sizes)])
         # fixed term added to the residual (a quadrature defect, ``operators.cartesian_defect``)
         self.source = None if source is None else np.concatenate(
             [np.asarray(d, float).ravel() for d in source])
 
     def split(self, x):
-        return [x[self.off[i]:self.off[i + 1]].reshape(g.points, g.points)
+        return [x[self.off[i]:self.off[i + 1]].reshape(g.shape)
                 for i, g in enumerate(self.grids)]
 
     def residual(self, x):
@@ -53,7 +54,7 @@ class Problem:
         R = []
         for i, ui in enumerate(u):
             f = np.exp(ui)
-            mass = (self.grids[i].weight * f.sum() - self.n[i]) / self.n[i]
+            mass = (self.grids[i].mass(f) - self.n[i]) / self.n[i]
             R.append(((Q[i] + self.fps[i].evaluate(ui)) / (nu[i] * f) + mass).ravel())
         R = np.concatenate(R)
         return (R if self.source is None else R + self.source), (nu, gain)
