@@ -16,6 +16,9 @@ goes through the same safeguard as the plain iteration (ln f where f grows, f wh
 shrinks, at most 5 e-folds per node); a step whose max residual grows is rejected and the
 iteration restarts from the last accepted iterate with an empty history (one call lost); a
 rejected plain step ends it.
+
+Sources: D. G. Anderson, J. ACM 12, 547 (1965); H. F. Walker and P. Ni, SIAM J. Numer. Anal. 49,
+1715 (2011) (the type II form above and its equivalence to GMRES for affine maps).
 """
 from __future__ import annotations
 
