@@ -64,9 +64,9 @@ import time
 import numpy as np
 
 from .operators.cartesian_defect import carry_defect, quadrature_defect
-from .solvers.anderson import anderson_richardson
+from .solvers.anderson import anderson_richardson, preconditioned_richardson
 from .solvers.cartesian_two_level import TwoLevelProblem
-from .solvers.newton_krylov import NKResult, Problem, newton_krylov, preconditioned_richardson
+from .solvers.newton_krylov import NKResult, Problem, newton_krylov
 
 __all__ = ["defect_pipeline", "PARTS"]
 

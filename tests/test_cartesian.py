@@ -306,7 +306,8 @@ def test_preconditioned_richardson_reaches_the_newton_solution():
     the Newton-Krylov solution; the residual falls at every iteration."""
     from kinetic.anisotropic import maxwellian_start
     from kinetic.solvers.cartesian_two_level import TwoLevelProblem
-    from kinetic.solvers.newton_krylov import newton_krylov, preconditioned_richardson
+    from kinetic.solvers.anderson import preconditioned_richardson
+    from kinetic.solvers.newton_krylov import newton_krylov
 
     sc = load_scene("paper_default")
     drv = driving(sc)

@@ -8,9 +8,9 @@ from kinetic import anisotropic as an
 from kinetic import anisotropic_build as ab
 from kinetic.anisotropic_defect import _small
 from kinetic.scene import load_scene
-from kinetic.solvers.anderson import anderson_richardson
+from kinetic.solvers.anderson import anderson_richardson, preconditioned_richardson
 from kinetic.solvers.cartesian_two_level import TwoLevelProblem
-from kinetic.solvers.newton_krylov import newton_krylov, preconditioned_richardson
+from kinetic.solvers.newton_krylov import _log_step, newton_krylov
 
 
 @pytest.fixture(scope="module")
@@ -33,13 +33,24 @@ def bath():
 
 
 def test_depth_zero_is_the_plain_iteration(bath):
+    """Depth 0 is x <- x + step(-M^-1 R(x)) with M formed once at the start, written out here."""
     scene, make, u0 = bath
-    plain = preconditioned_richardson(make(), u0, tol=1e-8, max_iter=3)
     ours = anderson_richardson(make(), u0, tol=1e-8, max_iter=3, depth=0)
-    assert ours.operator_calls == plain.operator_calls
-    for a, b in zip(ours.u, plain.u):
+    pb = make()
+    c0 = pb.op.calls
+    x = np.concatenate([u.ravel() for u in u0])
+    R, aux = pb.residual(x)
+    M = pb.preconditioner(x, aux)
+    for _ in range(3):
+        trial = x + _log_step(np.minimum(-M.matvec(R), 5.0))
+        Rt, _ = pb.residual(trial)
+        if np.abs(Rt).max() >= np.abs(R).max():
+            break
+        x, R = trial, Rt
+    assert ours.operator_calls == pb.op.calls - c0
+    for a, b in zip(ours.u, pb.split(x)):
         assert np.array_equal(a, b)
-    assert np.array_equal(ours.last_residual, plain.last_residual)
+    assert np.array_equal(ours.last_residual, R)
 
 
 def test_anderson_converges_and_its_residual_is_the_true_one(bath):

@@ -57,7 +57,7 @@ def defect_corrected(scene, drv, theta, drift, start, cheap, accurate, points=(3
     the start with ``defect_at_start``, else no d_0), d = R_a - R_c at that solution, solve
     R_c + I d = 0 on points[1] from its interpolant (with ``resolve``: from the solution of
     R_c + d = 0 on points[0], a start closer to the fine solution), by Newton-Krylov or with
-    ``richardson`` by ``newton_krylov.preconditioned_richardson`` (at most max_newton[1]
+    ``richardson`` by ``solvers.anderson.preconditioned_richardson`` (at most max_newton[1]
     iterations).
 
     Measured on paper_default (quick against (4, 1.0, 5, 16, 5), the defaults): 32^2 7 + 6
@@ -72,7 +72,8 @@ def defect_corrected(scene, drv, theta, drift, start, cheap, accurate, points=(3
 
     from .. import anisotropic_build as an
     from ..solvers.cartesian_two_level import TwoLevelProblem
-    from ..solvers.newton_krylov import Problem, newton_krylov, preconditioned_richardson
+    from ..solvers.anderson import preconditioned_richardson
+    from ..solvers.newton_krylov import Problem, newton_krylov
 
     timer = timer or time.process_time
     M, N = (int(x) for x in points)

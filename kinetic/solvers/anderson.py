@@ -1,7 +1,7 @@
 """Anderson-accelerated preconditioned Richardson iteration for the Cartesian steady states
 (docs/numerics.md#steady-solver).
 
-The plain iteration of ``newton_krylov.preconditioned_richardson``, x <- x + g(x) with the
+The plain iteration (``preconditioned_richardson``: depth 0), x <- x + g(x) with the
 preconditioned correction g(x) = -M^-1 R(x) (M the problem's preconditioner at the start,
 formed once), contracts at the rate of I - M^-1 J: about 0.1 on isotropic scenes with the
 two-level preconditioner, about 0.35 on the anisotropic bath [1.5, 0.5]. Anderson mixing of
@@ -26,7 +26,7 @@ import numpy as np
 
 from .newton_krylov import NKResult, _log_step
 
-__all__ = ["anderson_richardson"]
+__all__ = ["anderson_richardson", "preconditioned_richardson"]
 
 
 def _mixed_step(g, dX, dG):
@@ -82,6 +82,17 @@ def anderson_richardson(problem, u0, tol=1e-5, max_iter=8, depth=3, progress=Non
     conv = bool(done)
     msg = (f"converged: max relative residual {r:.2e}" + (f" < {tol:.1e}" if r < tol else
            ", the observables' next correction below the tolerance") if conv else
-           f"not converged after {k} Anderson-Richardson iterations: max relative residual "
-           f"{r:.2e}")
+           f"not converged after {k} {'Anderson-Richardson' if depth else 'preconditioned'} "
+           f"iterations: max relative residual {r:.2e}")
     return NKResult(problem.split(x), conv, r, k, problem.op.calls - calls0, 0, msg, R)
+
+
+def preconditioned_richardson(problem, u0, tol=1e-5, max_iter=8, progress=None):
+    """Steady state by x <- x - M^-1 R(x), M the problem's preconditioner at the start (formed
+    once): :func:`anderson_richardson` of depth 0. One operator call per iteration and no
+    Jacobian-vector products; converges linearly at the rate ||I - M^-1 J|| (about 0.1 for the
+    two-level preconditioner from a start interpolated from a coarser level, measured on
+    paper_default). Stops when the max relative residual is below ``tol``, when it grows, or
+    after ``max_iter`` iterations."""
+    return anderson_richardson(problem, u0, tol=tol, max_iter=max_iter, depth=0,
+                               progress=progress)

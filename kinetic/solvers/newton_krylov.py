@@ -14,7 +14,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import LinearOperator, splu
 
-__all__ = ["NKResult", "Problem", "gmres_right", "newton_krylov", "preconditioned_richardson"]
+__all__ = ["NKResult", "Problem", "gmres_right", "newton_krylov"]
 
 
 @dataclass
@@ -27,7 +27,7 @@ class NKResult:
     linear_iterations: int
     message: str
     #: the residual vector at ``u`` where the solver has it without another evaluation
-    #: (``preconditioned_richardson``), else None
+    #: (``solvers.anderson``), else None
     last_residual: np.ndarray | None = None
 
 
@@ -183,36 +183,6 @@ def newton_krylov(problem, u0, tol=1e-9, max_newton=30, progress=None, eta_max=0
            f"not converged after {k} steps ({nptc} pseudo-transient): max relative residual "
            f"{r:.2e}")
     return NKResult(problem.split(x), conv, r, k, problem.op.calls - calls0, lin, msg)
-
-
-def preconditioned_richardson(problem, u0, tol=1e-5, max_iter=8, progress=None):
-    """Steady state by x <- x - M^-1 R(x), M the problem's preconditioner at the start (formed
-    once): one operator call per iteration and no Jacobian-vector products. Converges
-    linearly at the rate ||I - M^-1 J|| (about 0.1 for the two-level preconditioner from a
-    start interpolated from a coarser level, measured on paper_default), so it pays where
-    GMRES would need one or two products per Newton step anyway. Stops when the max relative
-    residual is below ``tol``, when it grows, or after ``max_iter`` iterations."""
-    calls0 = problem.op.calls
-    x = np.concatenate([np.asarray(u, float).ravel() for u in u0])
-    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        R, aux = problem.residual(x)
-        r = float(np.abs(R).max())
-        M = problem.preconditioner(x, aux)
-        k = 0
-        while r >= tol and k < max_iter and np.isfinite(r):
-            k += 1
-            trial = x + _log_step(np.minimum(-M.matvec(R), 5.0))
-            Rt, _ = problem.residual(trial)
-            rt = float(np.abs(Rt).max())
-            if not np.isfinite(rt) or rt >= r:
-                break
-            x, R, r = trial, Rt, rt
-            if progress is not None:
-                progress(k, r)
-    conv = bool(r < tol)
-    msg = (f"converged: max relative residual {r:.2e} < {tol:.1e}" if conv else
-           f"not converged after {k} preconditioned iterations: max relative residual {r:.2e}")
-    return NKResult(problem.split(x), conv, r, k, problem.op.calls - calls0, 0, msg, R)
 
 
 # ---------------------------------------------------------------- diagnostics
