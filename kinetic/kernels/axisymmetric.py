@@ -33,6 +33,9 @@ from . import JIT_OPTIONS, PARALLEL_OPTIONS
 FAST_OPTIONS = dict(PARALLEL_OPTIONS, fastmath={"contract", "reassoc", "arcp", "afn", "nsz"})
 
 
+# _weights_z is the Cartesian kernels' _weights1, kept here on purpose: numba's cache of this
+# module tracks this file only, so a helper inlined from another module could go stale here
+# when that module changes.
 @njit(inline="always", **JIT_OPTIONS)
 def _weights_z(p, n):
     """1-D stencil at fractional node position p (node k at p = k): returns
