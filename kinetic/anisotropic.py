@@ -160,6 +160,8 @@ class CartesianPreset:
     coarse_anderson: bool = False  # points[0] by Anderson-Richardson too (Newton-Krylov if stalled)
     scalar_tol: float = 0.0       # Anderson stops once its next correction moves T_i,k by less
     #                               than this relative (a2: 10x; 0: off)
+    defect_disc: float = 0.0      # the defect measured on points[1] itself inside this many
+    #                               thermal speeds (``operators.cartesian_disc``; 0: off)
 
 
 PRESETS = {

@@ -64,6 +64,7 @@ import time
 import numpy as np
 
 from .operators.cartesian_defect import carry_defect, quadrature_defect
+from .operators.cartesian_disc import disc_defect
 from .solvers.anderson import anderson_richardson, preconditioned_richardson
 from .solvers.cartesian_two_level import TwoLevelProblem
 from .solvers.newton_krylov import NKResult, Problem, newton_krylov
@@ -245,6 +246,18 @@ def defect_pipeline(scene, drv, p, theta, drift, start, prog, timer=time.process
                         sm, gn)
         stage(f"refined defect {Q}^2", 2, t)
     t = timer()
+    u0n, first = an.transfer_start(sm)(gn), None
+    if p.defect_disc > 0:
+        # the accurate quadrature on the central disc of N x N at the start (the solution of
+        # stage 3 interpolated): there the defect measured on N x N itself, outside the
+        # carried one; the cheap residual at the start is the Richardson solve's first
+        dd, R0, aux0, masks = disc_defect(Problem(scene, gn, opn, fpn), accurate,
+                                          p.defect_disc, u0n)
+        dn = [np.where(m, a, b) for m, a, b in zip(masks, dd, dn)]
+        change = [np.where(m, 0.0, c) for m, c in zip(masks, change)]
+        first = (R0 + cat([x.ravel() for x in dn]), aux0)
+        stage(f"defect {N}^2 on the disc {p.defect_disc:g}", 2, t)
+        t = timer()
     pn = TwoLevelProblem(scene, gn, opn, fpn, source=dn, coarse=coarse,
                          K=None if p.refresh_fine else pc.K)
     seen, show, iterates = [], prog(f"N={N} + defect"), []
@@ -262,12 +275,11 @@ def defect_pipeline(scene, drv, p, theta, drift, start, prog, timer=time.process
             iterates.append(an.scalars(scene, _solution(an, scene, gn, NKResult(
                 pn.split(x), True, 0.0, 0, 0, 0, ""))))
             return inner is not None and inner(x, g)
-        rn = anderson_richardson(pn, an.transfer_start(sm)(gn), tol=p.tol,
-                                 max_iter=p.max_richardson, depth=p.anderson, progress=record,
-                                 small=small)
+        rn = anderson_richardson(pn, u0n, tol=p.tol, max_iter=p.max_richardson,
+                                 depth=p.anderson, progress=record, small=small, first=first)
     else:
-        rn = preconditioned_richardson(pn, an.transfer_start(sm)(gn), tol=p.tol,
-                                       max_iter=p.max_richardson, progress=record)
+        rn = preconditioned_richardson(pn, u0n, tol=p.tol, max_iter=p.max_richardson,
+                                       progress=record)
     rich_calls = rn.operator_calls
     # contraction of the last iterations (max residuals), bounded to [0.1, 0.9]; 0.5 after
     # one iteration or a Newton fallback

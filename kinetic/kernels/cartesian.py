@@ -190,6 +190,82 @@ def gain_loss_pair(ui, gi, capi, uj, gj, capj, cj, rmax, width, xg, wg, th_c, th
             mom[a, b, 1] += accMy
 
 
+@njit(inline="always", **JIT_OPTIONS)
+def _node_gain_loss(vx, vy, ui, gi, capi, uj, gj, capj, cj, rmax, width, xg, wg, th_c, th_s,
+                    th_w, im_c, im_s, im_w, ki, kj, ed, npan):
+    """The sums of ``gain_loss_pair`` at one node v = (vx, vy) of species i: (gain sum, loss
+    sum, momentum sums x, y) before the prefactors (the same samples and order)."""
+    ihxi = 1.0 / gi[2]
+    ihyi = 1.0 / gi[3]
+    ihxj = 1.0 / gj[2]
+    ihyj = 1.0 / gj[3]
+    nt = th_c.shape[0]
+    ns = im_c.shape[0]
+    ng = xg.shape[0]
+    dx = vx - cj[0]
+    dy = vy - cj[1]
+    rv = math.sqrt(dx * dx + dy * dy)
+    ex = dx / rv if rv > 0.0 else 1.0
+    ey = dy / rv if rv > 0.0 else 0.0
+    ne = panel_edges(rv, width, rmax, npan, ed)
+    accG = 0.0
+    accN = 0.0
+    accMx = 0.0
+    accMy = 0.0
+    for p in range(ne - 1):
+        half = 0.5 * (ed[p + 1] - ed[p])
+        for q in range(ng):
+            rho = ed[p] + half * (xg[q] + 1.0)
+            wr = half * wg[q] * rho
+            for t in range(nt):
+                wx = cj[0] + rho * (ex * th_c[t] - ey * th_s[t])
+                wy = cj[1] + rho * (ey * th_c[t] + ex * th_s[t])
+                gx = vx - wx
+                gy = vy - wy
+                gn = math.sqrt(gx * gx + gy * gy)
+                if gn == 0.0:
+                    continue
+                base = wr * th_w[t] * gn
+                fw = math.exp(_interp2(uj, gj[0], gj[1], ihxj, ihyj, capj, wx, wy))
+                accN += base * fw
+                accMx += base * fw * gx
+                accMy += base * fw * gy
+                hx = gx / gn
+                hy = gy / gn
+                accs = 0.0
+                for s in range(ns):
+                    sx = im_c[s] * hx - im_s[s] * hy
+                    sy = im_s[s] * hx + im_c[s] * hy
+                    gs = gn * im_c[s]
+                    kv = ki * gs
+                    kw = kj * gs
+                    li = _interp2(ui, gi[0], gi[1], ihxi, ihyi, capi, vx - kv * sx, vy - kv * sy)
+                    lj = _interp2(uj, gj[0], gj[1], ihxj, ihyj, capj, wx + kw * sx, wy + kw * sy)
+                    accs += im_w[s] * math.exp(li + lj)
+                accG += base * accs
+    return accG, accN, accMx, accMy
+
+
+@njit(**FAST_OPTIONS)
+def gain_loss_nodes(nodes, ui, gi, capi, uj, gj, capj, cj, rmax, width, xg, wg, th_c, th_s,
+                    th_w, im_c, im_s, im_w, ki, kj, coef, sig, b1, G, nu, mom):
+    """``gain_loss_pair`` at the listed nodes of species i only (``nodes``: (K, 2) integer
+    array of (a, b)); the same quadrature, arguments and outputs (the other nodes untouched).
+    Used for the accurate quadrature on part of a grid (``operators.cartesian_disc``)."""
+    npan = int(math.ceil(rmax / width - 1e-9))
+    for k in prange(nodes.shape[0]):
+        ed = np.empty(npan + 2)
+        a = nodes[k, 0]
+        b = nodes[k, 1]
+        sG, sN, sx, sy = _node_gain_loss(gi[0] + a * gi[2], gi[1] + b * gi[3], ui, gi, capi,
+                                         uj, gj, capj, cj, rmax, width, xg, wg, th_c, th_s,
+                                         th_w, im_c, im_s, im_w, ki, kj, ed, npan)
+        G[a, b] += coef * sG
+        nu[a, b] += sig * b1 * sN
+        mom[a, b, 0] += sx
+        mom[a, b, 1] += sy
+
+
 @njit(**PARALLEL_OPTIONS)
 def weak_moments_pair(xi, yi, Wfi, xj, yj, Wfj, kf, b3, a4, c4, out):
     """Collisional moments of psi = v_x, v_y, v_x^2, v_y^2 from the weak form (docs/physics.md#collision-integral):

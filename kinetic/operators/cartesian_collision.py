@@ -106,6 +106,7 @@ class CartesianCollisionOperator:
         self.scene = scene
         self.grids = list(grids)
         self.res = res
+        self.shift = shift
         S = scene.n_species
         self.pairs = [_Pair(i, j, scene, self.grids, res, shift) for i in range(S)
                       for j in range(S)]
@@ -129,11 +130,15 @@ class CartesianCollisionOperator:
         """Collision terms for ln f ``u`` (list of (N, N) arrays): returns (Q, nu, gain), each a
         list per species: Q_i = sum_j J_ij, nu_i = sum_j nu_ij, gain_i = sum_j G~_ij."""
         self.calls += 1
-        len(u)
-        f = [np.exp(x) for x in u]
         raw = {}
         for p in self.pairs:
             raw[(p.i, p.j)] = self.raw_pair(u, p)
+        return self.combine(u, raw)
+
+    def combine(self, u, raw):
+        """(Q, nu, gain) of ``evaluate`` from the raw pair terms ``raw`` {(i, j): (G, nu, mom)}
+        of ``raw_pair``: the conservative corrections and the sums over partners."""
+        f = [np.exp(x) for x in u]
         # momentum change of each uncorrected pair term
         M = {}
         for (i, j), (G, nu, mom) in raw.items():

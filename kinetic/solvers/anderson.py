@@ -39,20 +39,22 @@ def _mixed_step(g, dX, dG):
 
 
 def anderson_richardson(problem, u0, tol=1e-5, max_iter=8, depth=3, progress=None,
-                        small=None):
+                        small=None, first=None):
     """Steady state of ``problem`` (a ``newton_krylov.Problem``) from ``u0`` (list of arrays)
     by the Anderson-accelerated preconditioned Richardson iteration of depth ``depth`` (0: the
     plain iteration). Stops (converged) when the max relative residual is below ``tol`` or
     ``small(x, g)`` is true for the iterate x and its next correction g (a test on the
     observables that the correction would still move; None: the residual alone), after
     ``max_iter`` iterations (rejected steps included) or when a plain step is rejected.
-    ``progress(k, max residual)`` after every accepted step. Returns an ``NKResult`` with
+    ``progress(k, max residual)`` after every accepted step. ``first``: (R, aux) of
+    ``problem.residual`` at ``u0`` where the caller has it already (one operator call saved).
+    Returns an ``NKResult`` with
     ``newton_steps`` the number of iterations and ``last_residual`` the residual vector at the
     result."""
     calls0 = problem.op.calls
     x = np.concatenate([np.asarray(u, float).ravel() for u in u0])
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        R, aux = problem.residual(x)
+        R, aux = problem.residual(x) if first is None else first
         r = float(np.abs(R).max())
         M = problem.preconditioner(x, aux)
         g = -M.matvec(R)

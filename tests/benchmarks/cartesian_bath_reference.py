@@ -1,0 +1,96 @@
+"""Cartesian reference of the anisotropic bath: the accurate quadrature solved to a small residual
+on two grids, fourth-order Richardson extrapolation, and the refined quadrature's change.
+
+    NUMBA_NUM_THREADS=1 python tests/benchmarks/cartesian_bath_reference.py [N1 N2] [--c-max C]
+        [--iso]
+
+Scene ``paper_default`` with the bath [1.5, 0.5] (``--iso``: paper_default itself). Grids placed
+as in the ``draft`` preset (its sizing solve); on N1 and N2 (default 64 and 96) the accurate
+quadrature of ``draft`` (``PRESETS["draft"].defect``) is solved by Anderson-accelerated
+Richardson (two-level preconditioner on 16 x 16) to a max relative residual of 1e-8, each grid
+started from the previous one. The extrapolated X = X_2 + (X_2 - X_1) / ((N2/N1)^4 - 1); the
+quadrature part: on N1 the solution of R_a + (R_a' - R_a)(u_1) = 0 (a' = ``refined(a)``, the
+defect fixed at u_1; Newton-Krylov where the Richardson step is rejected) minus X_1, added to the extrapolation. Prints T_i, T per axis and a2 of
+every stage; the reference is the last line.
+"""
+import sys
+import time
+
+import numpy as np
+
+from kinetic import anisotropic as an
+from kinetic import anisotropic_build as ab
+from kinetic.operators.cartesian_defect import quadrature_defect
+from kinetic.scene import load_scene
+from kinetic.solvers.anderson import anderson_richardson
+from kinetic.solvers.cartesian_two_level import TwoLevelProblem
+from kinetic.solvers.newton_krylov import Problem, newton_krylov
+
+
+def _scal(sc, grids, r):
+    sol = ab.Solution(grids, r.u, r, [g.moments(u, m) for g, u, m in zip(grids, r.u, sc.masses)])
+    s = ab.scalars(sc, sol)
+    return sol, np.concatenate([s["temperature"], s["temperature_axis"].ravel(), s["a2"]])
+
+
+def main(points=(64, 96), c_max=6.5, bath=True):
+    sc = load_scene("paper_default")
+    if bath:
+        sc = sc.with_fields({"bath.temperature": [1.5, 0.5]})
+    drv = an.driving(sc)
+    p = an.PRESETS["draft"]
+    acc = p.defect
+    theta, drift = an.start_state(sc, drv)
+    s = ab.solve_on(sc, drv, theta, drift, p.sizing_points, p.sizing_c_max,
+                    an.PRESETS["quick"].resolution, ab.maxwellian_start(sc, theta, drift),
+                    p.sizing_tol)
+    theta = np.array([m["temperature_axis"] for m in s.moments])
+    drift = np.array([m["drift"] for m in s.moments])
+    start = ab.transfer_start(s)
+    coarse = ab.build(sc, drv, theta, drift, 16, c_max, acc)
+    out = []
+    print("columns: T_1 T_2 | T_1x T_1y T_2x T_2y | a2_1 a2_2")
+    for N in points:
+        t0 = time.process_time()
+        grids, op, fps = ab.build(sc, drv, theta, drift, N, c_max, acc)
+        pb = TwoLevelProblem(sc, grids, op, fps, coarse=coarse)
+        r = anderson_richardson(pb, start(grids), tol=1e-8, max_iter=40, depth=5)
+        sol, x = _scal(sc, grids, r)
+        out.append((N, sol, x, pb))
+        start = ab.transfer_start(sol)
+        print(f"N = {N}: {r.message}, {r.operator_calls} calls, {time.process_time() - t0:.0f}"
+              f" s CPU\n  {np.array2string(x, precision=7)}")
+    (n1, s1, x1, p1), (n2, s2, x2, p2) = out[0], out[-1]
+    ext = x2 + (x2 - x1) / ((n2 / n1) ** 4 - 1.0)
+    print(f"extrapolated (grid part |X_2 - X_1| / {((n2 / n1) ** 4 - 1):.2f}):\n"
+          f"  {np.array2string(ext, precision=7)}\n  relative grid part "
+          f"{np.array2string(np.abs(x2 - x1) / ((n2 / n1) ** 4 - 1) / np.abs(ext), precision=2)}")
+    t0 = time.process_time()
+    grids = s1.grids
+    pr = Problem(sc, *ab.build(sc, drv, theta, drift, n1, c_max, ab.refined(acc)))
+    d = quadrature_defect(pr, Problem(sc, *ab.build(sc, drv, theta, drift, n1, c_max, acc)),
+                          s1.u)
+    p1.source = np.concatenate([x.ravel() for x in d])
+    r = anderson_richardson(p1, s1.u, tol=1e-7, max_iter=20, depth=5)
+    if not r.converged:
+        # the refined defect is noise in the far tails, where the Richardson step's max
+        # residual grows: Newton-Krylov from there
+        r = newton_krylov(p1, r.u, tol=1e-7, max_newton=20)
+    _, xq = _scal(sc, grids, r)
+    print(f"refined-quadrature change on {n1}^2 ({r.message}, "
+          f"{time.process_time() - t0:.0f} s CPU):\n  relative "
+          f"{np.array2string((xq - x1) / np.abs(x1), precision=2)}")
+    ref = ext + (xq - x1)
+    print(f"reference:\n  {np.array2string(ref, precision=7)}")
+
+
+if __name__ == "__main__":
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(limits=1, user_api="blas")
+    args = [a for a in sys.argv[1:] if not a.startswith("--")]
+    cm = float(sys.argv[sys.argv.index("--c-max") + 1]) if "--c-max" in sys.argv else 6.5
+    if "--c-max" in sys.argv:
+        args = [a for a in args if a != sys.argv[sys.argv.index("--c-max") + 1]]
+    main(tuple(int(a) for a in args[:2]) if len(args) >= 2 else (64, 96), cm,
+         "--iso" not in sys.argv)
