@@ -8,7 +8,9 @@ with the exact Jacobian.
 - Output times are interpolated with the BDF's dense output.
 - A regrid (kinetic.relaxation._regrid_reason) ends a segment; the next starts on the new grids.
 - Driven scenes end with the linear tail (kinetic.relax_tail) once its remainder bound is
-  below the tolerance: every later output time from one matrix exponential.
+  below the tolerance: every later output time from one matrix exponential, on grids sized by
+  its steady state as the steady solver sizes them (``RelaxPreset.tail_resize``), so that the
+  end does not depend on when the last regrid happened.
 
 ``integrate`` is longer than 80 lines because its segment loop (steps, outputs, early stop,
 linear tail, regrids) shares one set of bookkeeping; split, it would pass a dozen values back
@@ -24,7 +26,7 @@ from .dataset import STATUS_FAILED, STATUS_NOT_CONVERGED, STATUS_OK
 from .relax_bdf import RelaxBDF
 from .relax_rate import KineticRate
 from .relax_start import start_state
-from .relax_state import _atol, _initial_y, _record, _regrid, _regrid_reason
+from .relax_state import _atol, _initial_y, _record, _regrid, _regrid_reason, move_state
 from .relax_tail import linear_tail
 from .relax_vars import MixedRate, filling_nodes
 
@@ -75,6 +77,35 @@ def _follow_tail(scene, rate, tail, t_end, times, records, progress, stats):
                      "operator_calls": tail.operator_calls, "slowest_rate": tail.slowest_rate,
                      "error_estimate": tail.error_estimate}
     return float(t_end), yt
+
+
+#: relative change of a grid's scale temperature or reach above which the linear tail moves to
+#: the grids sized by its steady state (_tail_on_steady_grids)
+RESIZE_TOL = 1e-3
+
+
+def _tail_on_steady_grids(scene, rate, y, t, tail, theta, c_max, p):
+    """The linear tail on grids sized as the steady solver sizes them, by the steady state
+    itself (scale temperature T_i*, reach 1.05 x its depth speed): (tail, rate, y, operator
+    calls, (theta, c_max) or None where the grids were kept).
+
+    Without this the relaxation ends on the grids of its last regrid, sized by a state that was
+    still relaxing, and its end moves with the regrid path (paper_default at standard against
+    the fine preset: 5e-5 to 3.5e-4 in T_i between paths of 8 and 7 regrids). The new grids'
+    tail starts from the current state interpolated onto them; where it is not accepted the
+    old one is kept."""
+    grids, th, cm, _ = _regrid(scene, rate, tail.y_star, p)
+    change = max(np.max(np.abs(th / theta - 1)), np.max(np.abs(cm / c_max - 1)))
+    if change <= RESIZE_TOL:
+        return tail, rate, y, 0, None
+    new_rate = KineticRate(scene, grids, p.resolution, rate.comoving)
+    y_new = move_state(rate, grids, y)
+    new_tail, calls, _ = linear_tail(new_rate, y_new, t, _atol(scene, new_rate, y_new, p))
+    calls += new_rate.evals
+    new_rate.evals = new_rate.jacs = 0
+    if new_tail is None:
+        return tail, rate, y, calls, None
+    return new_tail, new_rate, y_new, calls, (th, cm)
 
 
 def integrate(scene, t_end, out_times, p, preset_name, progress, initial, steady_tol):
@@ -141,6 +172,18 @@ def integrate(scene, t_end, out_times, p, preset_name, progress, initial, steady
                         tail, calls, err = linear_tail(rate, y, t, _atol(scene, rate, y, p))
                         stats["evals"] += calls
                         stats["jacs"] += calls
+                        if tail is not None and p.tail_resize:
+                            stats["evals"] += rate.evals
+                            stats["jacs"] += rate.jacs
+                            rate.evals = rate.jacs = 0
+                            tail, rate, y, calls, sized = _tail_on_steady_grids(
+                                scene, rate, y, t, tail, theta, c_max, p)
+                            stats["evals"] += calls
+                            stats["jacs"] += calls
+                            if sized is not None:
+                                theta, c_max = sized
+                                stats["regrids"] += 1
+                                stats["regrid_log"].append([float(t), "grids of the steady state"])
                         # the remainder falls as q^2: the next try where it should pass
                         tail_next = q * (float(np.clip(np.sqrt(0.2 / err), 0.05, 0.5))
                                          if err and np.isfinite(err) else 0.25)

@@ -93,10 +93,16 @@ def _regrid(scene, rate, y, p):
     # row at t = 0.28)
     c_max = np.clip(1.05 * np.asarray(reach, float), p.c_min, 40.0)
     grids = _grids(scene, theta, c_max, p.points)
-    y_new = [og.log_f(ui, ng.nodes) for og, ui, ng in zip(rate.grids, u, grids)]
+    return grids, theta, c_max, move_state(rate, grids, y)
+
+
+def move_state(rate, grids, y):
+    """The state y of ``rate``'s grids moved onto ``grids``: the normalised ln f interpolated
+    at the new nodes (the cooling frame's ell kept)."""
+    y_new = [og.log_f(ui, ng.nodes) for og, ui, ng in zip(rate.grids, rate.normalised(y), grids)]
     if rate.comoving:
         y_new.append(np.array([y[-1]]))
-    return grids, theta, c_max, np.concatenate(y_new)
+    return np.concatenate(y_new)
 
 
 # ------------------------------------------------------------------ integration

@@ -66,7 +66,8 @@ class RelaxPreset:
     """Grid points per species, quadrature, integrator tolerance (absolute, on ln f), regridding;
     ``fill_time``: the filling phase's length in collision times 1 / min nu (kinetic.relax_vars);
     ``tail_threshold``: max |d ln f/dt| / nu at which the linear tail is first tried
-    (kinetic.relax_tail; 0: never)."""
+    (kinetic.relax_tail; 0: never); ``tail_resize``: the linear tail moves to grids sized by its
+    steady state, as the steady solver sizes them (kinetic.relax_loop._tail_on_steady_grids)."""
 
     points: int = 48
     resolution: Resolution = Resolution()
@@ -78,6 +79,7 @@ class RelaxPreset:
     atol_cap: float = 0.1
     fill_time: float = 2.0
     tail_threshold: float = 0.05
+    tail_resize: bool = True
 
 
 PRESETS = {name: RelaxPreset(points=p.points[-1], resolution=p.resolution, atol=atol,

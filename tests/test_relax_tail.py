@@ -68,7 +68,7 @@ def test_linear_tail_agrees_with_the_plain_integrator():
     """The same relaxation with and without the linear tail (tail_threshold = 0): T_i(t) agree
     at every output time to the integrator's tolerance, and the tail was used."""
     scene = _mixture()
-    p = PRESETS["quick"]
+    p = dataclasses.replace(PRESETS["quick"], tail_resize=False)   # the same grids for both
     times = np.linspace(0.0, 12.0, 13)
     a = relax(scene, 12.0, output_times=times, preset=p, initial=[2.0, 0.5])
     b = relax(scene, 12.0, output_times=times, preset=dataclasses.replace(p, tail_threshold=0.0),
@@ -90,3 +90,22 @@ def test_relaxation_with_the_shortcuts_keeps_mass_and_positivity():
     assert int(ds.status) == 0
     assert np.all(np.abs(ds["mass_residual_t"].values) < 1e-12)
     assert np.all(ds["f_t"].values > 0)
+
+
+def test_relaxation_ends_on_grids_of_its_steady_state_whatever_the_path():
+    """Two relaxations of one scene along different regrid paths (other start, other regrid
+    factor: 2 and 5 regrids) end on grids sized by the same steady state, so their ends agree
+    far below the grid error (without the tail's resizing they differed by 7e-4 at quick, the
+    grids of their last regrids: reach 8.54 against 8.45)."""
+    scene = _mixture()
+    ends, reach = [], []
+    for start, factor in (([2.0, 0.5], 2.0), ([3.0, 0.2], 1.6)):
+        p = dataclasses.replace(PRESETS["quick"], regrid_factor=factor)
+        ds = relax(scene, 30.0, output_times=[0.0, 30.0], preset=p, initial=start, errors=False)
+        assert int(ds.status) == 0
+        log = json.loads(ds.attrs["relax_stats"])["regrid_log"]
+        assert log[-1][1] == "grids of the steady state"
+        ends.append(ds["temperature"].values)
+        reach.append([c for _, _, c in json.loads(ds.attrs["final_grids"])])
+    np.testing.assert_allclose(ends[0], ends[1], rtol=1e-4)
+    np.testing.assert_allclose(reach[0], reach[1], rtol=1e-2)
