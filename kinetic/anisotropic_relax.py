@@ -13,36 +13,22 @@ per-axis Maxwellian.
 Grids: one fixed Cartesian grid per species for the whole run (no regridding), centred midway
 between the start's drift and the steady drift expected from the closure
 (``anisotropic.start_state``), scaled per axis to the larger of the start's and the expected
-temperature and widened by half the drift change, so that it holds the start and the end. The
-start's tail below f_max x ``tail_depth`` is raised smoothly to that floor
-(ln f = logaddexp(ln f_M, ln f_max + ln tail_depth)): in ln f the collisions would otherwise
-fill a tail from 1e-100 in a log-singular transient.
+temperature and widened by half the drift change, so that it holds the start and the end. No
+slaved ring and no raised tail: the discrete equation is the steady solver's
+(``anisotropic.solve_on`` on the same grids has its fixed point), and the start's tail is the
+Maxwellian's own (a tail raised to a flat floor makes the operators' extrapolation beyond the
+grid non-decaying: measured, the corner nodes then rise to ln f - ln f_max ~ -7 and T_i grows
+fivefold by t = 0.3).
 
-Integrator: scipy.integrate.BDF (variable order 1-5, adaptive, error-controlled; stiff: the
-collision time ~0.16 against the bath time 1/beta ~ 10) stepped by hand, with the sparse local
-Jacobian of kinetic.anisotropic_relax_rate as ``jac`` (factorised by SuperLU inside scipy).
-Absolute tolerance on ln f per node, ``atol`` where the node carries the moments up to v^6 and
-looser in proportion where it does not (as the radial relaxation, kinetic.relax_state._atol),
-refreshed every step. Mass per species exact by the gauge (and total momentum where its law is
-closed, equal frictions), f > 0 by the exponential. Output times from the dense output;
-Ctrl-C returns what was computed (status 1).
+Integrator (kinetic.anisotropic_relax_loop): explicit adaptive Runge-Kutta on f (``DOP853`` by
+default, ``RK45``), per-node tolerances, the gauge after every step (mass per species exact,
+total momentum on its closed law, kinetic.anisotropic_relax_rate), f > 0 at every stage (a
+step whose stage is not positive is rejected). The steps land on the output times;
+``steady_tol`` stops once max_i |df_i/dt| / (nu_i f_i) <
+steady_tol (the steady solver's residual measure); Ctrl-C returns what was computed (status 1).
 
-Grid edge (kinetic.anisotropic_relax_edge): the outermost node of every axis is slaved to the
-interior by a limited extrapolation of ln f (second difference <= that of a Maxwellian at
-``tail_scale`` times the grid's scale temperature), so that the tail the operators extrapolate
-beyond the grid always decays. A Maxwellian start's far tail is raised to what the gain fills
-within ``fill_time`` collision times (kinetic.anisotropic_relax_loop.filled_tail). Jacobian:
-the sparse local one, or (``dense_jacobian``) the exact dense one of
-kinetic.anisotropic_relax_jacobian.
-
-Status: a start at the steady solution stays there (mass and momentum law to round-off); from
-anisotropic starts the runs still fail. paper_default, T_k = (0.2, 0.1), (0.4, 0.2), N = 16,
-the test quadrature: with these defaults at t = 0.16 (61 steps, a singular factor); before the
-ring it failed at t = 2e-3. Other settings measured: t = 2.9 (sparse Jacobian, an earlier fill
-that also raised the bulk by ~1 %), t = 1.4 (atol_cap 0.5), t = 0.69 (dense Jacobian), and
-t = 10 once (dense, atol_cap 0.5, tail_scale 1; the same settings with other output times failed
-at t = 0.6). The corner nodes fill unevenly (plateaus at ln f - ln f_max ~ -30 where -45 is
-expected) and the steps collapse. So ``kinetic relax`` does not dispatch anisotropic scenes here.
+Measured (paper_default, T_k = (0.2, 0.1), (0.4, 0.2), N = 16, the test quadrature, to t = 30,
+one thread): see tests/test_cartesian_relax.py::test_anisotropic_start_isotropises.
 """
 from __future__ import annotations
 
@@ -62,33 +48,30 @@ __all__ = ["PRESETS", "CartesianRelaxPreset", "relax", "relax_grids"]
 
 @dataclass(frozen=True)
 class CartesianRelaxPreset:
-    """Grid points per axis and species, quadrature, half-width in thermal speeds, the
-    integrator's absolute tolerance on ln f, the start's tail floor, tolerance weighting;
-    ``krylov_above``: c nu above which the Newton solves use GMRES
-    (kinetic.anisotropic_relax_linear; off by default: measured not to converge in 20
-    iterations from anisotropic starts); ``tail_scale``: the slaved ring's extrapolation
-    (0: no ring, the operators' own extrapolation); ``fill_time``: the start's tail fill in
-    collision times (0: off); ``dense_jacobian``: the exact dense Jacobian instead of the local
-    sparse one."""
+    """Grid points per axis and species, quadrature, half-width in thermal speeds; the
+    integrator (``method`` of kinetic.anisotropic_relax_loop.METHODS), its relative tolerance
+    ``rtol`` and absolute tolerance ``atol`` (relative to the bulk, on the nodes that carry the
+    moments) and the relative error ``tail_rtol`` allowed on the far tail."""
 
     points: int = 20
     resolution: CartesianResolution = CartesianResolution()
     c_max: float = 6.5
-    atol: float = 1e-6
-    tail_depth: float = 1e-22
-    weight_floor: float = 1e-12
-    atol_cap: float = 10.0
-    krylov_above: float = float("inf")
-    tail_scale: float = 4.0
-    fill_time: float = 0.1
-    dense_jacobian: bool = False
+    method: str = "DOP853"
+    rtol: float = 1e-6
+    atol: float = 1e-8
+    tail_rtol: float = 0.1
+
+    def __post_init__(self):
+        from .anisotropic_relax_loop import METHODS
+        if self.method not in METHODS:
+            raise ValueError(f"method = {self.method!r}: allowed are {', '.join(METHODS)}")
 
 
 PRESETS = {name: CartesianRelaxPreset(points=p.points[0], resolution=p.resolution,
-                                      c_max=p.c_max, atol=atol)
-           for (name, p), atol in zip(STEADY_PRESETS.items(), (1e-5, 1e-6, 1e-7))}
+                                      c_max=p.c_max, rtol=rtol, atol=0.01 * rtol)
+           for (name, p), rtol in zip(STEADY_PRESETS.items(), (1e-5, 1e-6, 1e-7))}
 """The coarser grid and the quadrature of the steady Cartesian preset of the same name
-(kinetic.anisotropic.PRESETS), and the absolute tolerance on ln f."""
+(kinetic.anisotropic.PRESETS), and the integrator's tolerances."""
 
 
 @dataclass
@@ -98,7 +81,6 @@ class Start:
     log_f: list
     axis_temperatures: np.ndarray
     drift: np.ndarray
-    maxwellian: bool = True      # False for a file's state (its tail is kept as it is)
 
 
 def _maxwell_start(scene, Tk, drift) -> Start:
@@ -140,7 +122,7 @@ def _file_start(scene, ds) -> Start:
         mo = g.moments(u, scene.masses[i])
         Tk.append(mo["temperature_axis"])
         drift.append(mo["drift"])
-    return Start(fns, np.array(Tk), np.array(drift), maxwellian=False)
+    return Start(fns, np.array(Tk), np.array(drift))
 
 
 def start_of(scene, initial=None) -> Start:
@@ -189,12 +171,9 @@ def relax_grids(scene, drv: Driving, start: Start, p: CartesianRelaxPreset):
     return grids
 
 
-def initial_y(grids, start: Start, p) -> np.ndarray:
-    out = []
-    for g, fn in zip(grids, start.log_f):
-        u = fn(*g.mesh)
-        out.append(np.logaddexp(u, u.max() + np.log(p.tail_depth)).ravel())
-    return np.concatenate(out)
+def initial_y(grids, start: Start) -> np.ndarray:
+    """ln f of the start at the nodes (flattened over the species; mass not yet gauged)."""
+    return np.concatenate([fn(*g.mesh).ravel() for g, fn in zip(grids, start.log_f)])
 
 
 def _preset(preset, overrides=None) -> CartesianRelaxPreset:
@@ -214,7 +193,7 @@ def relax(scene, t_end, output_times=None, preset="draft", progress=None, initia
 
     ``preset``: a name of :data:`PRESETS` or a CartesianRelaxPreset. ``progress``:
     callable(t, t_end, temperatures) after every step. ``steady_tol``: stop once
-    max_i |d ln f_i/dt| / nu_i < steady_tol. ``drv``: the bath and forces (default
+    max_i |df_i/dt| / (nu_i f_i) < steady_tol. ``drv``: the bath and forces (default
     ``anisotropic.driving(scene)``; a Driving with zero friction and diffusion gives collisions
     alone, for short runs: the gas then cools off the fixed grid)."""
     from threadpoolctl import threadpool_limits
@@ -234,5 +213,5 @@ def relax(scene, t_end, output_times=None, preset="draft", progress=None, initia
     start = start_of(scene, initial)
     grids = relax_grids(scene, drv, start, p)
     with threadpool_limits(limits=1, user_api="blas"):
-        return integrate(scene, drv, grids, initial_y(grids, start, p), float(t_end), out, p,
-                         preset, progress, steady_tol, t0, fill=start.maxwellian)
+        return integrate(scene, drv, grids, initial_y(grids, start), float(t_end), out, p,
+                         preset, progress, steady_tol, t0)

@@ -80,8 +80,9 @@ def relax_dataset(scene, drv, rate, u, records, stats, status, message, p, prese
         "relax_stats": json.dumps(stats),
         "momentum_gauge": "total momentum fixed to its exact law" if rate.law is not None
         else "none (unequal frictions)",
-        "solver_settings": json.dumps({"points": p.points, "atol": p.atol, "c_max": p.c_max,
-                                       "tail_depth": p.tail_depth,
+        "solver_settings": json.dumps({"points": p.points, "method": p.method, "rtol": p.rtol,
+                                       "atol": p.atol, "tail_rtol": p.tail_rtol,
+                                       "c_max": p.c_max,
                                        "resolution": asdict(p.resolution)}),
     })
     return ds

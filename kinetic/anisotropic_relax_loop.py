@@ -1,8 +1,24 @@
-"""The integration loop of the anisotropic relaxation (kinetic.anisotropic_relax): scipy's BDF
-stepped by hand with the sparse approximate Jacobian, output times from its dense output,
-per-node tolerances refreshed every step, early stop at a steady state, Ctrl-C.
+"""The integration loop of the anisotropic relaxation (kinetic.anisotropic_relax): an explicit
+adaptive Runge-Kutta method of scipy (``RK45``, Dormand-Prince 5(4), or ``DOP853``) on f,
+stepped by hand; after every step the gauge (mass per species exact, total momentum on its law
+where closed, kinetic.anisotropic_relax_rate), per-node tolerances refreshed, the steps landing
+on the output times, early stop at a steady state, Ctrl-C.
 
-``integrate`` is longer than 80 lines because its step loop (steps, outputs, early stop,
+Why explicit on f: in ln f the grid's far tail fills in a log-singular transient (d ln f/dt =
+G/f - nu with f ~ 1e-20 f_max: stiff, the implicit steps collapse); in f the same transient
+is f ~ f0 + G t, a polynomial. The rate's Jacobian in f, measured on paper_default at N = 16
+(T_k = (0.2, 0.1), (0.4, 0.2) start, the test quadrature), has |lambda| <= 460 at the start
+(the first fill) and <= 9.1 once the tail has filled (t = 5), so the explicit steps are set by
+accuracy in the first collision times and by stability (h ~ 0.3) afterwards.
+
+Tolerances (scipy's scale atol_a + rtol |f_a|): atol_a = min(atol max_b w_b / (1 + c_a^6),
+tail_rtol f_a), w = f (1 + c^6) and c the node's reduced speed about the drift: the nodes that
+carry the moments up to v^6 to atol relative to the bulk, the far tail to the relative error
+``tail_rtol``, so that no node is left outside the error control (an unstable tail mode,
+a step above the stability limit, is seen while it is small; with a bulk-only absolute
+tolerance the tail grew unseen and the run overflowed at t ~ 24).
+
+``integrate`` is longer than 80 lines because its step loop (steps, gauge, outputs, early stop,
 interrupt and failure handling) shares one set of bookkeeping.
 """
 from __future__ import annotations
@@ -11,14 +27,14 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import BDF
+from scipy.integrate import DOP853, RK45
 
-from .anisotropic_relax_linear import KrylovSolves
-from .anisotropic_relax_edge import EdgeRing
 from .anisotropic_relax_rate import CartesianRate, momentum_law
 from .dataset import STATUS_FAILED, STATUS_NOT_CONVERGED, STATUS_OK
 
-__all__ = ["Record", "integrate", "record"]
+__all__ = ["METHODS", "Record", "integrate", "record"]
+
+METHODS = {"RK45": RK45, "DOP853": DOP853}
 
 
 @dataclass
@@ -51,118 +67,96 @@ def record(scene, rate: CartesianRate, u, t) -> Record:
                   H, np.array([np.exp(ui) / n for ui, n in zip(u, rate.n)]))
 
 
-def _atol(rate, u, p):
-    """atol_a = min(atol / max(w_a / max w, weight_floor), atol_cap), w_a = f_a (1 + c_a^6)
-    with c_a the node's reduced speed about the drift (kinetic.relax_state._atol's rule)."""
+def _atol(rate, f, p):
+    """Per-node absolute tolerance on f (module docstring)."""
     out = []
-    for g, ui, m in zip(rate.grids, u, rate.m):
+    for g, fi, ui, m in zip(rate.grids, rate.split(f), rate.log_f(f), rate.m):
         mo = g.moments(ui, m)
         X, Y = g.mesh
         c2 = m * ((X - mo["drift"][0]) ** 2 + (Y - mo["drift"][1]) ** 2) / (2 * mo["temperature"])
-        w = np.exp(ui) * (1.0 + c2 ** 3)
-        out.append(np.minimum(p.atol / np.maximum(w / w.max(), p.weight_floor),
-                              p.atol_cap).ravel())
+        w = 1.0 + c2 ** 3
+        out.append(np.minimum(p.atol * np.max(fi * w) / w, p.tail_rtol * fi).ravel())
     return np.concatenate(out)
 
 
-def filled_tail(rate, y, fill_time, sweeps=3):
-    """The start with its far tail raised to what the gain fills within ``fill_time`` mean
-    collision times: ln f = max(ln f, ln(gain tau)), tau = fill_time / max nu, repeated
-    ``sweeps`` times (the gain near the tail grows with the tail). Without it the nodes far
-    below the bulk start with d ln f/dt ~ gain / f ~ 1e8 and Newton's iteration of the
-    integrator gains one e-fold per iteration there (ln f = ln(f0 + gain t) is log-singular)."""
-    y = np.array(y, float)
-    law = rate.law
-    rate.law = None
-    try:
-        for _ in range(sweeps):
-            u = rate.physical(y, 0.0)
-            _, nu, gain = rate.op.evaluate(u)
-            tau = fill_time / max(float(np.max(n)) for n in nu)
-            ys = rate.split(y)
-            out = []
-            for yi, ui, gi in zip(ys, u, gain):
-                shift = yi - ui                # ln f = y + shift (the mass gauge)
-                with np.errstate(divide="ignore"):
-                    lg = np.log(np.maximum(gi, 0.0) * tau)
-                out.append(np.maximum(ui, lg) + shift)    # the bulk (gain tau < f) as it was
-            y = np.concatenate([o.ravel() for o in out])
-    finally:
-        rate.law = law
-    return y
+def _state(rate, f, t):
+    """The gauged f at t and its ln f per species; ValueError where f is not positive or the
+    gauge fails."""
+    if not (np.all(np.isfinite(f)) and np.all(f > 0)):
+        raise ValueError(f"a state with f <= 0 or non-finite f at t = {t:.6g}")
+    g = rate.gauged(f, t)
+    if g is None or not np.all(np.isfinite(g)):
+        raise ValueError(f"no finite gauged state at t = {t:.6g}")
+    return g, rate.log_f(g)
 
 
-def integrate(scene, drv, grids, y0, t_end, out_times, p, preset_name, progress, steady_tol, t0,
-              fill=False):
-    """The relaxation (arguments checked by kinetic.anisotropic_relax.relax); the dataset."""
+def integrate(scene, drv, grids, u0, t_end, out_times, p, preset_name, progress, steady_tol,
+              t0):
+    """The relaxation from ln f ``u0`` (flattened over the species) on ``grids`` (arguments
+    checked by kinetic.anisotropic_relax.relax); the dataset."""
     from .anisotropic_relax_dataset import relax_dataset
 
     cpu0 = time.process_time()
-    edges = [EdgeRing(g, p.tail_scale) for g in grids] if p.tail_scale > 0 else None
-    rate = CartesianRate(scene, drv, grids, p.resolution, edges=edges,
-                         dense=p.dense_jacobian)
-    if fill and p.fill_time > 0:        # a Maxwellian start (not a file's or a steady state)
-        y0 = filled_tail(rate, y0, p.fill_time)
-    P0 = rate.momentum(rate.physical(y0, 0.0))
-    rate.law = momentum_law(scene, drv, P0)
-    records, stats = [], {"steps": 0, "evals": 0, "jacs": 0, "lu": 0, "rejected": 0}
-    status, message, t, y = STATUS_OK, "", 0.0, y0.copy()
-    k_out = 0
+    rate = CartesianRate(scene, drv, grids, p.resolution)
+    u_start = rate.physical(np.asarray(u0, float), 0.0)       # the mass exact
+    rate.law = momentum_law(scene, drv, rate.momentum(u_start))
+    f, u = _state(rate, np.concatenate([np.exp(ui).ravel() for ui in u_start]), 0.0)
+    records, stats = [], {"method": p.method, "steps": 0, "evals": 0, "rejected": 0,
+                          "max_mass_projection": 0.0, "max_momentum_projection": 0.0}
+    status, message, t = STATUS_OK, "", 0.0
+    pending = [float(x) for x in out_times if x > 0.0]
     try:
-        r0, u0, nu0, _ = rate.evaluate(0.0, y)
         if out_times[0] == 0.0:
-            records.append(record(scene, rate, u0, 0.0))
-            k_out = 1
-        # first step: a tenth of the fastest bulk time scale
-        atol = _atol(rate, u0, p)
-        h0 = min(0.01 * t_end, 0.1 * float(np.min(atol / (np.abs(r0) + 1e-300))),
-                 0.1 / max(float(np.max(n)) for n in nu0))
-        solver = BDF(rate, 0.0, y, t_end, rtol=1e-12, atol=atol, jac=rate.jac,
-                     first_step=max(h0, 1e-12 * t_end), vectorized=False)
-        krylov = None if p.dense_jacobian else KrylovSolves(solver, rate,
-                                                            krylov_above=p.krylov_above)
-        while solver.status == "running":
-            y_old, t_old = solver.y.copy(), solver.t
+            records.append(record(scene, rate, u, 0.0))
+        # the steps land on the output times: t_bound is the next one
+        solver = METHODS[p.method](rate, 0.0, f, pending[0] if pending else t_end,
+                                   rtol=p.rtol, atol=_atol(rate, f, p))
+        while True:
+            calls = rate.evals
             msg = solver.step()
             if solver.status == "failed":
                 raise RuntimeError(msg or "step failed")
             stats["steps"] += 1
-            with np.errstate(over="ignore", invalid="ignore"):
-                ok = np.all(np.isfinite(solver.y)) and all(
-                    np.all(np.isfinite(np.exp(ui))) for ui in rate.physical(solver.y, solver.t))
-            if not ok:
-                raise RuntimeError("non-finite state (f overflows at the grid's edge)")
-            t, y = float(solver.t), solver.y.copy()
-            if k_out < out_times.size and out_times[k_out] <= t:
-                dense = solver.dense_output()
-                while k_out < out_times.size and out_times[k_out] <= t:
-                    tt = float(out_times[k_out])
-                    records.append(record(scene, rate, rate.physical(dense(tt), tt), tt))
-                    k_out += 1
-            u = rate.physical(y, t)
+            stats["rejected"] += (rate.evals - calls) // solver.n_stages - 1
+            t, raw = float(solver.t), solver.y
+            f, u = _state(rate, raw, t)
+            _projections(stats, rate, raw, f)
+            solver.y = f
+            if pending and t >= pending[0]:
+                records.append(record(scene, rate, u, t))
+                pending.pop(0)
             if progress is not None:
-                progress(t, t_end, records[-1].temperature if records else
-                         np.array([g.moments(ui, m)["temperature"]
-                                   for g, ui, m in zip(rate.grids, u, rate.m)]))
-            if steady_tol is not None and rate.relative_rate((y - y_old) / (t - t_old)) \
-                    < steady_tol:
-                message = f"steady: max |d ln f/dt| / nu < {steady_tol:g} at t = {t:.6g}"
+                progress(t, t_end, np.array([g.moments(ui, m)["temperature"]
+                                             for g, ui, m in zip(rate.grids, u, rate.m)]))
+            if steady_tol is not None and rate.relative_rate(solver.f, f) < steady_tol:
+                message = f"steady: max |df/dt| / (nu f) < {steady_tol:g} at t = {t:.6g}"
                 break
-            solver.atol = _atol(rate, u, p)
-        stats["lu"] = int(solver.nlu)
-        if krylov is not None:
-            stats["krylov_solves"] = krylov.krylov_solves
-            stats["krylov_iterations"] = krylov.krylov_iterations
+            if t >= t_end:
+                break
+            if solver.status == "finished":       # on an output time: on to the next
+                solver.t_bound = pending[0] if pending else t_end
+                solver.status = "running"
+            solver.atol = _atol(rate, f, p)
     except KeyboardInterrupt:
         status, message = STATUS_NOT_CONVERGED, f"interrupted at t = {t:.6g} of {t_end:g}"
-    except (RuntimeError, np.linalg.LinAlgError, FloatingPointError) as exc:
+    except (RuntimeError, ValueError, np.linalg.LinAlgError, FloatingPointError) as exc:
         status, message = STATUS_FAILED, f"integration failed at t = {t:.6g}: {exc}"
-    u = rate.physical(y, t)
     if not records or records[-1].t < t:
         records.append(record(scene, rate, u, t))
-    stats["evals"], stats["jacs"] = rate.evals, rate.jacs
+    stats["evals"] = rate.evals
     stats["cpu_time"] = time.process_time() - cpu0
     if not message:
         message = f"reached t = {t:.6g}"
     return relax_dataset(scene, drv, rate, u, records, stats, status, message, p, preset_name,
                          time.perf_counter() - t0)
+
+
+def _projections(stats, rate, raw, f):
+    """The largest relative mass change and momentum change the gauge has made (the
+    integrator's error on the invariants, round-off where they are linear)."""
+    for g, a, b, n in zip(rate.grids, rate.split(raw), rate.split(f), rate.n):
+        d = abs(g.weight * (a.sum() - b.sum())) / n
+        stats["max_mass_projection"] = max(stats["max_mass_projection"], float(d))
+    dP = rate.momentum(rate.log_f(raw)) - rate.momentum(rate.log_f(f))
+    stats["max_momentum_projection"] = max(stats["max_momentum_projection"],
+                                           float(np.max(np.abs(dP))))

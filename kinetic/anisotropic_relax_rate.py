@@ -1,5 +1,5 @@
-"""Right-hand side, gauge and sparse approximate Jacobian of the anisotropic relaxation
-(kinetic.anisotropic_relax) on Cartesian grids (d = 2, docs/physics.md#anisotropy):
+"""Right-hand side and gauge of the anisotropic relaxation (kinetic.anisotropic_relax) on
+Cartesian grids (d = 2, docs/physics.md#anisotropy):
 
     d f_i/dt = sum_j J_ij[f_i, f_j] + beta_i div_v(v f_i) + sum_k D_ik d^2 f_i/dv_k^2
                - (F_i / m_i) . grad_v f_i,
@@ -8,35 +8,34 @@ with the operators ``operators.cartesian_collision`` and ``operators.cartesian_f
 conserve mass per species exactly; the pairs conserve total momentum exactly, the bath gives
 exactly sum W m_i v FP_i = n_i F_i - beta_i P_i).
 
-Unknowns y_i (one value per node of species i's grid). The physical distribution is the
-*gauged* exponential
+Unknowns: f_i at every node of species i's grid (``__call__``). The operators take ln f; a
+state with f <= 0 at any node (an explicit stage beyond the tail's time scale), a non-finite
+one or one the operators cannot take has a NaN rate, so that the integrator rejects the step
+(scipy's Runge-Kutta methods then cut it by 5): every accepted state is positive. The discrete
+mass rate sum W (Q_i + FP_i) is zero to round-off, so a Runge-Kutta step keeps the mass per
+species to round-off; the total momentum obeys the linear law dP/dt = sum_i n_i F_i - beta P
+to the step's local error.
 
-    ln f_i = u_i = y_i + a_i + m_i lambda . v,
+Gauge (``gauged`` on f, ``physical`` on ln f): the maximum-entropy projection
+
+    ln f_i -> ln f_i + a_i + m_i lambda . v,
 
 a_i fixing the mass, sum W f_i = n_i, and the common 2-vector lambda (the Lagrange multiplier
-of the total momentum, the maximum-entropy projection) fixing the total momentum
-P = sum_i m_i sum W v f_i to its exact value P*(t) where that is known in closed form: when all
-species have the same friction beta (recipe 2, white noise, no bath),
+of the total momentum) fixing the total momentum P = sum_i m_i sum W v f_i to its exact value
+P*(t) where that is known in closed form: when all species have the same friction beta (recipe
+2, white noise, no bath),
 
     dP/dt = sum_i n_i F_i - beta P  =>  P*(t) = P_inf + (P(0) - P_inf) e^(-beta t),
     P_inf = sum_i n_i F_i / beta   (beta = 0: P*(t) = P(0), collisions alone conserve it).
 
-With unequal frictions (recipe 1 with unequal masses) only the mass is gauged and the momentum
-law holds to the integrator's tolerance. Along the exact solution the gauge is zero (the exact
-flow has these invariants), so dy/dt = (Q_i + FP_i) / f_i evaluated at u is the same equation;
-the gauge only removes the integrator's error from the invariants, so that mass per species and
-the total momentum are exact to round-off at every evaluation and at every step, and f > 0.
-
-Jacobian for the integrator's Newton iteration (sparse, block diagonal per species): the local
-part of d(rate)/du, -diag(gain_i / f_i) + dP_i/du (the loss is the partner's, the gain depends on
-f_i only through the restituting velocities and is dropped; P_i = FP_i / f_i before its
-conservative correction, the 9-point cross of ``CartesianFokkerPlanck.rate_jacobian``): the
-steady solver's preconditioner pieces (kinetic.solvers.newton_krylov).
+With unequal frictions (recipe 1 with unequal masses) only the mass is gauged. Along the exact
+solution the gauge is zero (the exact flow has these invariants); applied after every step it
+removes the integrator's error from the invariants (mass per species and total momentum exact
+to round-off at every step). kinetic.anisotropic_implicit uses the same gauge.
 """
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse as sp
 
 from .operators.cartesian_collision import CartesianCollisionOperator
 from .operators.cartesian_fp import CartesianFokkerPlanck
@@ -59,12 +58,10 @@ def momentum_law(scene, drv, P0):
 
 
 class CartesianRate:
-    """dy/dt of the gauged state (module docstring) on fixed ``grids``."""
+    """d f/dt and the gauge (module docstring) on fixed ``grids``."""
 
-    def __init__(self, scene, drv, grids, res, law=None, edges=None, dense=False):
+    def __init__(self, scene, drv, grids, res, law=None):
         self.scene, self.drv, self.grids = scene, drv, list(grids)
-        self.edges = None if edges is None else list(edges)   # EdgeRing per species or None
-        self.dense = bool(dense)    # the exact dense Jacobian (anisotropic_relax_jacobian)
         self.op = CartesianCollisionOperator(scene, self.grids, res)
         self.fps = [CartesianFokkerPlanck(g, drv.friction[i], drv.diffusion[i], drv.accel[i])
                     for i, g in enumerate(self.grids)]
@@ -74,9 +71,8 @@ class CartesianRate:
         self.off = np.concatenate([[0], np.cumsum(self.sizes)]).astype(int)
         self.law = law
         self.lam = np.zeros(2)
-        self.evals = self.jacs = 0
-        self._cache = None          # (u, nu, gain) of the last evaluation
-        self.last = None            # (t, y, dy/dt) of the last evaluation
+        self.evals = 0
+        self.nu = None              # collision frequencies of the last evaluation
 
     # ---------------------------------------------------------------- state <-> f
     def split(self, y):
@@ -103,12 +99,9 @@ class CartesianRate:
         return P
 
     def physical(self, y, t):
-        """ln f per species (list of (N, N)) of the state y at time t: the outer ring
-        slaved to the interior (kinetic.anisotropic_relax_edge, where ``edges`` are given)
-        and the gauge applied."""
+        """ln f per species (list of (N, N)) of ln f ``y`` (flattened) with the gauge for
+        time t applied."""
         ys = self.split(y)
-        if self.edges is not None:
-            ys = [e.fill(yi)[0] for e, yi in zip(self.edges, ys)]
         if self.law is None:
             return self._normalise(ys, np.zeros(2))
         target = self.law(t)
@@ -151,66 +144,43 @@ class CartesianRate:
                     return u, lam, bool(np.all(np.isfinite(lam)))
         return u, lam, False
 
-    # ---------------------------------------------------------------- rate
-    def evaluate(self, t, y):
-        """(dy/dt, u, nu, gain) at (t, y): one collision-operator call."""
-        u = self.physical(y, t)
+    # ---------------------------------------------------------------- rate in f
+    def log_f(self, f):
+        """ln f per species (list of (N, N)) of a positive f (flattened)."""
+        return [np.log(fi) for fi in self.split(f)]
+
+    def gauged(self, f, t):
+        """f (flattened) with the gauge for time t applied; None where it finds no
+        multiplier."""
+        u = self.physical(np.concatenate([a.ravel() for a in self.log_f(f)]), t)
         if not all(np.all(np.isfinite(ui)) for ui in u):
-            return np.full(np.size(y), np.nan), u, None, None
-        Q, nu, gain = self.op.evaluate(u)
-        self.evals += 1
-        r = [((Qi + fp.evaluate(ui)) / np.exp(ui)).ravel()
-             for Qi, fp, ui in zip(Q, self.fps, u)]
-        if self.edges is not None:          # the ring's unknowns are dead (slaved values)
-            r = [np.where(e.inner.ravel(), ri, 0.0) for e, ri in zip(self.edges, r)]
-        self._cache = (u, nu, gain)
-        r = np.concatenate(r)
-        self.last = (t, np.array(y, float), r)
-        return r, u, nu, gain
+            return None
+        return np.concatenate([np.exp(ui).ravel() for ui in u])
 
-    def __call__(self, t, y):
-        """dy/dt; NaN for a state the operators cannot take (an overflowing Newton iterate:
-        the BDF then treats the iteration as failed and shortens the step)."""
-        if not np.all(np.isfinite(y)):
-            return np.full(np.size(y), np.nan)
+    def __call__(self, t, f):
+        """d f/dt at the nodes (flattened) for f (flattened): one collision-operator call;
+        NaN for a state that is not positive and finite or that the operators cannot take."""
+        bad = np.full(np.size(f), np.nan)
+        if not (np.all(np.isfinite(f)) and np.all(f > 0)):
+            return bad
+        u = self.log_f(f)
         try:
-            with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-                return self.evaluate(t, y)[0]
+            with np.errstate(over="ignore", invalid="ignore"):
+                Q, nu, _ = self.op.evaluate(u)
+                r = np.concatenate([(Qi + fp.evaluate(ui)).ravel()
+                                    for Qi, fp, ui in zip(Q, self.fps, u)])
         except np.linalg.LinAlgError:
-            return np.full(np.size(y), np.nan)
+            return bad
+        finally:
+            self.evals += 1
+        self.nu = nu
+        return r
 
-    def jac(self, t, y):
-        """Sparse approximate Jacobian (module docstring), block diagonal per species."""
-        self.jacs += 1
-        if self.dense:
-            from .anisotropic_relax_jacobian import dense_jacobian
-            if self.last is None or self.last[0] != t or not np.array_equal(self.last[1], y):
-                self.evaluate(t, y)
-            u, _, gain = self._cache
-            return dense_jacobian(self, y, u, gain)
-        if self._cache is None:
-            self.evaluate(t, y)
-        _, nu, gain = self._cache
-        u = self.physical(y, t)
-        blocks = []
-        ys = self.split(y)
-        for i, ui in enumerate(u):
-            d = -(gain[i] / np.exp(ui)).ravel()
-            Ji = self.fps[i].rate_jacobian(ui) + sp.diags(d)
-            if self.edges is not None:     # chain rule through the slaved ring, dead rows
-                e = self.edges[i]
-                Ji = sp.diags(e.inner.ravel().astype(float)) @ Ji @ e.matrix(e.fill(ys[i])[1])
-            blocks.append(Ji)
-        return sp.block_diag(blocks, format="csc")
-
-    def nu_max(self) -> float:
-        """Largest collision frequency of the last evaluation."""
-        return max(float(np.max(n)) for n in self._cache[1]) if self._cache else 0.0
-
-    def relative_rate(self, dy):
-        """max_i |dy_i/dt| / nu_i (the steady solver's residual measure) for a rate ``dy``."""
-        if self._cache is None:
+    def relative_rate(self, r, f):
+        """max_i |d f_i/dt| / (nu_i f_i) (the steady solver's residual measure) for the rate
+        ``r`` at f, with nu of the last evaluation."""
+        if self.nu is None:
             return np.inf
-        nu = self._cache[1]
-        return max(float(np.max(np.abs(a) / b.ravel()))
-                   for a, b in zip(np.split(dy, self.off[1:-1]), nu))
+        return max(float(np.max(np.abs(a) / (b.ravel() * c)))
+                   for a, b, c in zip(np.split(r, self.off[1:-1]), self.nu,
+                                      np.split(f, self.off[1:-1])))

@@ -2,10 +2,9 @@
 
 The gauge (mass per species and total momentum exact to round-off, the momentum law of the
 bath friction, docs/physics.md#anisotropy), a start at the steady solution staying there, the
-slaved outer ring (kinetic.anisotropic_relax_edge), the dense Jacobian against finite
-differences, the start's filled tail, and the scene checks. The isotropisation of an
-anisotropic start does not work reliably yet (the corner nodes of the grid fill unevenly and
-the run fails after a fraction of the bath time): a strict xfail, slow.
+scene checks, the positivity of the rate's states; on tiny grids the mass and momentum of short
+runs from anisotropic starts (tests/test_cartesian_relax_short.py); slow: the isotropisation of
+an anisotropic start to the steady solution of the same grids.
 """
 from dataclasses import replace
 
@@ -14,8 +13,7 @@ import pytest
 
 from kinetic import anisotropic as an
 from kinetic import anisotropic_relax as ar
-from kinetic.anisotropic_relax_edge import EdgeRing
-from kinetic.anisotropic_relax_loop import filled_tail, integrate
+from kinetic.anisotropic_relax_loop import integrate
 from kinetic.anisotropic_relax_rate import CartesianRate, momentum_law
 from kinetic.operators.cartesian_collision import CartesianResolution
 from kinetic.scene import load_scene
@@ -51,7 +49,7 @@ def test_gauge_makes_mass_and_momentum_exact():
                                  drift=((0.1, -0.05), (0.0, 0.02))))
     p = replace(ar.PRESETS["quick"], points=12, resolution=TINY)
     grids = ar.relax_grids(sc, drv, st, p)
-    y = ar.initial_y(grids, st, p)
+    y = ar.initial_y(grids, st)
     rate = CartesianRate(sc, drv, grids, TINY)
     P0 = rate.momentum(rate.physical(y, 0.0))
     assert abs(P0[0] - sc.densities[0] * sc.masses[0] * 0.1) < 1e-3   # the start's drift
@@ -67,18 +65,16 @@ def test_gauge_makes_mass_and_momentum_exact():
 
 
 def test_steady_start_stays_there():
-    """Start at the Newton-Krylov steady state on the same grids: nothing moves."""
+    """Start at the Newton-Krylov steady state on the same grids: nothing moves (over 30
+    collision times; the explicit steps are stability-limited there, h ~ 0.3)."""
     sc = scene()
     drv = an.driving(sc)
     th, dr = an.start_state(sc, drv)
-    sol = an.solve_on(sc, drv, th, dr, 16, 6.5, TINY, an.maxwellian_start(sc, th, dr), 1e-10)
+    sol = an.solve_on(sc, drv, th, dr, 12, 6.5, TINY, an.maxwellian_start(sc, th, dr), 1e-10)
     assert sol.result.converged
     y0 = np.concatenate([u.ravel() for u in sol.u])
-    # without the slaved ring: the steady solver's discrete equation exactly (the ring moves
-    # its fixed point, by 4e-5 in T at this grid)
-    p = replace(ar.PRESETS["quick"], points=16, resolution=TINY, tail_scale=0.0,
-                dense_jacobian=False)
-    ds = integrate(sc, drv, sol.grids, y0, 20.0, np.linspace(0.0, 20.0, 5), p, "quick", None,
+    p = replace(ar.PRESETS["quick"], points=12, resolution=TINY)
+    ds = integrate(sc, drv, sol.grids, y0, 5.0, np.linspace(0.0, 5.0, 5), p, "quick", None,
                    None, 0.0)
     assert int(ds["status"]) == 0, ds.attrs["message"]
     Tk = ds["temperature_axis_t"].values
@@ -91,7 +87,7 @@ def test_steady_start_stays_there():
     # (an absolute 1e-16 on this 1e-11 momentum failed by one ulp in a fresh environment)
     scale = float(np.sum(sc.densities * np.sqrt(sc.masses * want.mean(axis=1))))
     assert np.max(np.abs(P - law)) < 1e-14 * scale
-    assert ds["f2d_t"].shape == (5, 2, 16, 16)
+    assert ds["f2d_t"].shape == (5, 2, 12, 12)
 
 
 def test_bad_input_is_refused():
@@ -106,90 +102,61 @@ def test_bad_input_is_refused():
         ar.relax(sc, 1.0, output_times=[0.5, 2.0])
 
 
+def _steady_on(sc, drv, grids, u, res):
+    """anisotropic.solve_on on exactly ``grids`` (theta = m s^2 / 2, drift = the centre),
+    from the state ``u``."""
+    th = np.array([[m * s * s / 2 for s in g.thermal_speed] for g, m in zip(grids, sc.masses)])
+    dr = np.array([g.centre for g in grids])
+    sol = an.solve_on(sc, drv, th, dr, grids[0].points, grids[0].c_max, res, lambda gs: u,
+                      1e-10)
+    for g, h in zip(grids, sol.grids):
+        assert all(np.allclose(a, b, rtol=0, atol=1e-13) for a, b in zip(g.axes, h.axes))
+    return sol
+
+
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="the corner nodes of the fixed Cartesian grid fill "
-                   "unevenly and the BDF run fails after t ~ 1-3 (known, not solved)")
 def test_anisotropic_start_isotropises():
+    """paper_default from T_k = (0.2, 0.1), (0.4, 0.2) at N = 16 to t = 30 (DOP853: 63 steps,
+    1015 operator calls, 28 s CPU): T_x = T_y per species to the grid's own anisotropy (the
+    grids are scaled to the start's wider axis) and the final state the steady solution of
+    the same grids and quadrature (T_i,k within 2e-9)."""
     sc = scene()
     p = replace(ar.PRESETS["quick"], points=16, resolution=TINY)
-    ds = ar.relax(sc, 30.0, output_times=[0.0, 30.0], preset=p,
+    ds = ar.relax(sc, 30.0, output_times=[0.0, 10.0, 30.0], preset=p,
                   initial=Initial(axis_temperatures=((0.2, 0.1), (0.4, 0.2))))
     assert int(ds["status"]) == 0, ds.attrs["message"]
     Tk = ds["temperature_axis_t"].values
+    assert np.all(np.abs(Tk[0] - [[0.2, 0.1], [0.4, 0.2]]) < 1e-3)
     assert np.all(np.abs(Tk[-1, :, 0] - Tk[-1, :, 1]) < 1e-3)
+    assert np.max(np.abs(ds["mass_residual_t"].values)) < 1e-14
+    assert np.max(np.abs(ds["momentum_t"].values)) < 1e-13
+    st = ar.start_of(sc, Initial(axis_temperatures=((0.2, 0.1), (0.4, 0.2))))
+    grids = ar.relax_grids(sc, an.driving(sc), st, p)
+    u = [np.log(ds["f2d"].values[i]) + np.log(sc.densities[i]) for i in range(2)]
+    sol = _steady_on(sc, an.driving(sc), grids, u, TINY)
+    assert sol.result.converged
+    want = np.array([m["temperature_axis"] for m in sol.moments])
+    assert np.max(np.abs(Tk[-1] - want)) < 1e-7        # the quick preset's steady tolerance
 
 
-def _grid(points=10):
-    from kinetic.grid.cartesian import CartesianGrid
-    return CartesianGrid(points, (0.1, -0.2), (0.8, 0.5), 6.5)
-
-
-def test_ring_extrapolation_decays_and_commutes_with_linear_terms():
-    g = _grid()
-    e = EdgeRing(g, tail_scale=2.0)
-    rng = np.random.default_rng(3)
-    X, Y = g.mesh
-    # a convex (rising) profile near the edge: the ring still bends down by at least kappa
-    u = 0.05 * X ** 4 / 0.8 ** 4 + 0.3 * rng.standard_normal(X.shape)
-    v, _ = e.fill(u)
-    assert np.array_equal(v[1:-1, 1:-1], u[1:-1, 1:-1])
-    for axis, arr in ((0, v), (1, v.T)):
-        k = e.kappa[axis]
-        c_hi = arr[-1] - 2 * arr[-2] + arr[-3]
-        c_lo = arr[0] - 2 * arr[1] + arr[2]
-        rows = slice(1, -1) if axis == 0 else slice(None)
-        assert np.all(c_hi[rows] <= -k + 1e-12) and np.all(c_lo[rows] <= -k + 1e-12)
-    # a Maxwellian (second difference below -kappa) is continued exactly
-    M = g.maxwellian_log(1.0, 1.0, (0.3, 0.1), (0.1, -0.2))
-    assert np.allclose(e.fill(M)[0], M, rtol=0, atol=1e-10)
-    # adding a linear function of v (the gauge) commutes with the fill
-    lin = 0.7 - 1.3 * X + 0.4 * Y
-    assert np.allclose(e.fill(u + lin)[0], v + lin, rtol=0, atol=1e-12)
-    # its matrix is the derivative on the active branches
-    _, br = e.fill(u)
-    du = 1e-3 * rng.standard_normal(u.shape)
-    lhs = (e.fill(u + du)[0] - v).ravel()
-    assert np.allclose(lhs, e.matrix(br) @ du.ravel(), rtol=0, atol=1e-12)
-
-
-def test_dense_jacobian_matches_finite_differences():
+def test_rate_is_nan_for_states_that_are_not_positive():
+    """The integrator rejects a step whose stage leaves f <= 0 anywhere (scipy's Runge-Kutta
+    error norm is NaN then)."""
     sc = scene()
     drv = an.driving(sc)
     st = ar.start_of(sc, Initial(axis_temperatures=((0.2, 0.1), (0.4, 0.2))))
     p = replace(ar.PRESETS["quick"], points=12, resolution=TINY)
     grids = ar.relax_grids(sc, drv, st, p)
-    y = ar.initial_y(grids, st, p)
-    rate = CartesianRate(sc, drv, grids, TINY, edges=[EdgeRing(g, 4.0) for g in grids],
-                         dense=True)
-    rate(0.0, y)
-    J = rate.jac(0.0, y)
-    live = np.concatenate([e.inner.ravel() for e in rate.edges])
-    assert np.all(J[~live] == 0.0)
-    for k in (78, 144 + 65, 144 + 17):        # bulk nodes of both species, one next to the ring
-        h = 1e-6
-        e = np.zeros_like(y)
-        e[k] = h
-        fd = (rate(0.0, y + e) - rate(0.0, y - e)) / (2 * h)
-        bulk = live & (np.abs(fd) > 1e-3 * np.abs(fd).max())
-        assert np.max(np.abs(fd - J[:, k])[bulk]) < 1e-3 * np.abs(fd).max(), k
-
-
-def test_filled_tail_raises_only_the_far_tail():
-    sc = scene()
-    drv = an.driving(sc)
-    st = ar.start_of(sc, Initial(axis_temperatures=((0.2, 0.1), (0.4, 0.2))))
-    p = replace(ar.PRESETS["quick"], points=12, resolution=TINY, tail_depth=1e-300)
-    grids = ar.relax_grids(sc, drv, st, p)
-    y = ar.initial_y(grids, st, p)
     rate = CartesianRate(sc, drv, grids, TINY)
-    u0 = rate.physical(y, 0.0)
-    u1 = rate.physical(filled_tail(rate, y, 0.1), 0.0)
-    for g, a, b, m in zip(grids, u0, u1, sc.masses):
-        assert np.all(b >= a - 1e-9)                       # raised, never lowered (but the mass)
-        far = a - a.max() < -25.0
-        assert np.any(b[far] - a[far] > 1.0)               # the far tail is raised by e-folds
-        m0, m1 = g.moments(a, m), g.moments(b, m)
-        assert np.max(np.abs(m1["temperature_axis"] - m0["temperature_axis"])) < 1e-9
+    f = np.exp(ar.initial_y(grids, st))
+    r = rate(0.0, f)
+    assert np.all(np.isfinite(r)) and rate.evals == 1
+    for g, ri in zip(grids, rate.split(r)):            # the discrete mass rate is round-off
+        assert abs(g.weight * ri.sum()) < 1e-15 * g.weight * np.abs(ri).sum() * ri.size
+    for bad in (-1e-30, 0.0, np.inf, np.nan):
+        f2 = f.copy()
+        f2[0] = bad
+        assert np.all(np.isnan(rate(0.0, f2)))
 
 
 def test_momentum_gauge_recovers_from_a_wild_multiplier():
@@ -199,7 +166,7 @@ def test_momentum_gauge_recovers_from_a_wild_multiplier():
                                  drift=((0.1, 0.0), (0.0, 0.02))))
     p = replace(ar.PRESETS["quick"], points=12, resolution=TINY)
     grids = ar.relax_grids(sc, drv, st, p)
-    y = ar.initial_y(grids, st, p)
+    y = ar.initial_y(grids, st)
     rate = CartesianRate(sc, drv, grids, TINY)
     rate.law = momentum_law(sc, drv, rate.momentum(rate.physical(y, 0.0)))
     good = rate.physical(y, 1.0)
