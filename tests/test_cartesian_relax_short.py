@@ -24,7 +24,7 @@ def _run(initial, method="RK45"):
 
 
 def test_drift_free_start_mass_exact_momentum_zero():
-    sc, ds = _run(Initial(axis_temperatures=((0.2, 0.1), (0.4, 0.2))))
+    _, ds = _run(Initial(axis_temperatures=((0.2, 0.1), (0.4, 0.2))))
     assert int(ds["status"]) == 0, ds.attrs["message"]
     assert np.array_equal(ds["t"].values, TIMES)              # the steps land on them
     assert np.max(np.abs(ds["mass_residual_t"].values)) < 1e-14
@@ -41,7 +41,7 @@ def test_drift_free_start_mass_exact_momentum_zero():
                    "t ~ 2e-7 (N = 12): stage states with relative rates |df/dt| / f up to 1e23 "
                    "at tail nodes (known, not solved)")
 def test_drifting_start_momentum_on_its_law():
-    sc, ds = _run(Initial(axis_temperatures=((0.2, 0.1), (0.4, 0.2)),
+    _, ds = _run(Initial(axis_temperatures=((0.2, 0.1), (0.4, 0.2)),
                           drift=((0.1, -0.05), (0.0, 0.02))))
     assert int(ds["status"]) == 0, ds.attrs["message"]
     assert np.max(np.abs(ds["mass_residual_t"].values)) < 1e-14
