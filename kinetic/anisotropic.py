@@ -162,17 +162,19 @@ class CartesianPreset:
     #                               than this relative (a2: 10x; 0: off)
     defect_disc: float = 0.0      # the defect measured on points[1] itself inside this many
     #                               thermal speeds (``operators.cartesian_disc``; 0: off)
+    refined_source: bool = False  # the refined quadrature's defect on quadrature_points carried
+    #                               into points[1]'s source as well
 
 
 PRESETS = {
     "quick": CartesianPreset(points=(16, 24), resolution=CartesianResolution(3, 1.5, 5.0, 10, 3),
                              tol=1e-7, sizing_points=0, c_max=6.5, quadrature_check=False),
-    "draft": CartesianPreset(points=(32, 64), resolution=CartesianResolution(3, 1.5, 5.0, 10, 3),
+    "draft": CartesianPreset(points=(24, 64), resolution=CartesianResolution(3, 1.5, 5.0, 10, 3),
                              tol=3e-5, sizing_points=16, c_max=6.5, coarse_points=12,
                              sizing_tol=1e-2, defect=CartesianResolution(4, 1.0, 5.0, 16, 5),
-                             quadrature_points=16,
+                             defect_check=18, quadrature_points=12, defect_disc=2.5,
                              defect_factor=2.0, refresh_fine=True, anderson=3,
-                             coarse_anderson=True, max_richardson=15, scalar_tol=1e-5),
+                             coarse_anderson=True, max_richardson=15, scalar_tol=3e-5),
     "draft-direct": CartesianPreset(points=(20, 32),
                                     resolution=CartesianResolution(4, 1.5, 5.0, 16, 3), tol=1e-8,
                                     sizing_points=16, c_max=6.5),
@@ -186,17 +188,28 @@ dominant error), not at all when the partner range drops from 6 to 5 thermal spe
 
 ``draft`` (the default of ``kinetic run`` on anisotropic scenes) solves 64 x 64 per species with
 the quick quadrature plus the defect of the quadrature (4, 1.0, 5, 16, 5), within 1e-5 in T_i of
-(8, 1.0, 6, 32, 7) at 32 x 32 on paper_default, measured on 32 x 32 (``anisotropic_defect``);
-``draft-direct`` is the earlier draft: the draft quadrature on 20 and 32, Richardson and a
-quadrature check. ``draft`` iterates by Anderson-accelerated Richardson with a stop on the
-observables (``anderson``, ``coarse_anderson``, ``scalar_tol``) and forms the coarse Jacobian
-again at the 64 x 64 start (``refresh_fine``): CPU time of ``anisotropic.solve``, medians of 3
-on a loaded 2-core machine, paper_default 11.4 -> 10.4 s, the bath [1.5, 0.5] 17.8 -> 13.0 s,
-T_i within 1.1e-5 (relative) of the plain iteration's. On the bath T_i,k still miss the accurate
-quadrature's 96 x 96 solution by -4.7e-4 to -1.8e-3 (relative, inside their bars): the cheap
-quadrature's defect changes from 32 x 32 to 64 x 64 (a spike two grid spacings wide at the
-nodes next to the partner's drift, and a smooth part), which carrying it by interpolation
-misses."""
+(8, 1.0, 6, 32, 7) at 32 x 32 on paper_default (``anisotropic_defect``); ``draft-direct`` is the
+earlier draft: the draft quadrature on 20 and 32, Richardson and a quadrature check. ``draft``
+iterates by Anderson-accelerated Richardson with a stop on the observables (``anderson``,
+``coarse_anderson``, ``scalar_tol``) and forms the coarse Jacobian again at the 64 x 64 start
+(``refresh_fine``). The defect is measured on 24 x 24 and carried to 64 x 64 outside the central
+disc of 2.5 thermal speeds; inside it the accurate quadrature is evaluated on 64 x 64 itself at
+the start (``defect_disc``, ``operators.cartesian_disc``): the defect carried from 32 x 32 alone
+has a spike at the nodes next to the partner's drift and a bulk part that change with the grid,
+and left T_i,k on the bath [1.5, 0.5] -4.7e-4 to -1.8e-3 (relative) off its Cartesian reference
+(``tests/benchmarks/cartesian_bath_reference.py``). Measured (``cartesian_operator_cost.py
+--preset [--bath]``: CPU time of ``anisotropic.solve``, one thread, medians of 3 on the shared
+2-core machine; T relative, a2 absolute): the bath [1.5, 0.5] 8.9 s (sizing 32 calls of 16^2,
+stages 25 calls), T_i -3.6e-5, -1.3e-5 (bars 1.3e-3, 8.6e-4), T_i,k -2.9e-5, -4.5e-5, +1.7e-5,
+-6.4e-5 (bars 1.1e-3 to 1.7e-3), a2 +4.5e-5, -2.0e-5 (bars 1.2e-3, 1.0e-3) against the
+reference; paper_default 7.9 s, T_i -9.8e-6, -5.2e-5 (bars 1.5e-3, 1.2e-3), a2 +2.7e-5,
++5e-7 against the radial fine preset. The earlier draft (points 32 and 64, no disc, checks on
+24 and 16, scalar_tol 1e-5): 11.5-12.6 s and T_i,k -4.7e-4 to -1.8e-3 on the bath, 9.1-9.9 s on
+paper_default. The largest part of the bars is the grid part |X_64 - X_24| (about 1e-4
+absolute); they lie 15-100 times above these errors; the T_i,k errors are partly a cancellation: the accurate
+quadrature alone on 64^2 is +1.8e-5 to +1.0e-4 off the reference (its refined-quadrature
+change), and the result, with the disc's defect taken at the interpolated start, -4.7e-5 to
+-1.4e-4 off that."""
 
 
 def _preset(preset, overrides) -> CartesianPreset:

@@ -12,6 +12,14 @@ Stages, grids M < N (the preset's ``points``), the cheap quadrature c (the prese
 5. N x N with R_c + I d_M = 0 by preconditioned Richardson to ``tol`` (the coarse Jacobian of
    stage 1 kept, or formed again at the start with ``refresh_fine``): X_N, the result.
 
+With ``defect_disc`` = r > 0 (``draft``) the defect of stage 5 is, inside the central disc of r
+thermal speeds of N x N, the one measured on N x N itself at its start (the accurate quadrature
+on the disc nodes only, ``operators.cartesian_disc``; one cheap call, reused as the iteration's
+first residual, plus about half a call), and I d_M outside; the defect part below then counts
+the outside only. With ``refined_source`` the refined quadrature's defect d'_Q (below) is added
+to the source as well (off in the presets: carried from Q x Q it moved T_2x by -3e-5 of the
+-7.5e-5 that the refined quadrature changes on 64 x 64).
+
 With ``anderson`` = m > 0 stage 5 is the Anderson-accelerated Richardson iteration of depth m
 (``solvers.anderson``), and with ``coarse_anderson`` stages 1 and 3 as well (Newton-Krylov
 from its result where it stalls); with ``scalar_tol`` > 0 these iterations also stop once the
@@ -251,13 +259,19 @@ def defect_pipeline(scene, drv, p, theta, drift, start, prog, timer=time.process
         # the accurate quadrature on the central disc of N x N at the start (the solution of
         # stage 3 interpolated): there the defect measured on N x N itself, outside the
         # carried one; the cheap residual at the start is the Richardson solve's first
+        first = True
         dd, R0, aux0, masks = disc_defect(Problem(scene, gn, opn, fpn), accurate,
                                           p.defect_disc, u0n)
         dn = [np.where(m, a, b) for m, a, b in zip(masks, dd, dn)]
         change = [np.where(m, 0.0, c) for m, c in zip(masks, change)]
-        first = (R0 + cat([x.ravel() for x in dn]), aux0)
         stage(f"defect {N}^2 on the disc {p.defect_disc:g}", 2, t)
         t = timer()
+    if p.refined_source and dq is not None:
+        # the accurate quadrature's own defect (against the refined one, carried from Q x Q)
+        # in the source too: the result has the refined quadrature to first order
+        dn = [a + b for a, b in zip(dn, dq)]
+    if first is not None:
+        first = (R0 + cat([x.ravel() for x in dn]), aux0)
     pn = TwoLevelProblem(scene, gn, opn, fpn, source=dn, coarse=coarse,
                          K=None if p.refresh_fine else pc.K)
     seen, show, iterates = [], prog(f"N={N} + defect"), []

@@ -1,5 +1,5 @@
-"""The accurate quadrature on the central disc of a Cartesian grid (kernels.cartesian.gain_loss_nodes,
-operators.cartesian_disc) on small grids (16 x 16 per species, the bath [1.5, 0.5])."""
+"""The accurate quadrature on the central disc of a Cartesian grid
+(kernels.cartesian.gain_loss_nodes, operators.cartesian_disc) on small grids (16 x 16 per species, the bath [1.5, 0.5])."""
 import numpy as np
 import pytest
 

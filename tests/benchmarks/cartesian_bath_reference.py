@@ -2,16 +2,24 @@
 on two grids, fourth-order Richardson extrapolation, and the refined quadrature's change.
 
     NUMBA_NUM_THREADS=1 python tests/benchmarks/cartesian_bath_reference.py [N1 N2] [--c-max C]
-        [--iso]
+        [--iso | --bath TX,TY]
 
-Scene ``paper_default`` with the bath [1.5, 0.5] (``--iso``: paper_default itself). Grids placed
-as in the ``draft`` preset (its sizing solve); on N1 and N2 (default 64 and 96) the accurate
-quadrature of ``draft`` (``PRESETS["draft"].defect``) is solved by Anderson-accelerated
-Richardson (two-level preconditioner on 16 x 16) to a max relative residual of 1e-8, each grid
-started from the previous one. The extrapolated X = X_2 + (X_2 - X_1) / ((N2/N1)^4 - 1); the
-quadrature part: on N1 the solution of R_a + (R_a' - R_a)(u_1) = 0 (a' = ``refined(a)``, the
-defect fixed at u_1; Newton-Krylov where the Richardson step is rejected) minus X_1, added to the extrapolation. Prints T_i, T per axis and a2 of
-every stage; the reference is the last line.
+Scene ``paper_default`` with the bath [1.5, 0.5] (``--bath``: [TX, TY]; ``--iso``:
+paper_default itself). Grids placed as in the ``draft`` preset (its sizing solve, then its first
+grid with the cheap quadrature, Newton-Krylov to 1e-6, as the start); on N1 and N2 (default 64
+and 96) the accurate quadrature of ``draft`` (``PRESETS["draft"].defect``) is
+solved by Anderson-accelerated Richardson (the draft's two-level preconditioner; Newton-Krylov
+where it fails) to a max relative residual of 1e-8, each grid started from the previous one.
+The extrapolated X = X_2 + (X_2 - X_1) / ((N2/N1)^4 - 1); the quadrature part: on N1 the
+solution of R_a + (R_a' - R_a)(u_1) = 0 (a' = ``refined(a)``, the defect fixed at u_1;
+Newton-Krylov where the Richardson step is rejected) minus X_1, added to the extrapolation.
+Prints T_i, T per axis and a2 of every stage; the reference is the last line.
+
+Measured (bath [1.5, 0.5], 64 and 96, c_max 6.5; about 4 CPU minutes): X_64 = 0.1371559,
+0.2851640 (T_i), extrapolation's grid part <= 6e-6 relative in T, 3e-5 in a2; the refined
+quadrature's change on 64^2 -3.1e-5, -6.3e-5 (T_i), -3.3e-5, -2.9e-5, -7.5e-5, -4.2e-5 (T per
+axis), +6.4e-5, +7.3e-5 (a2, relative); reference T_i = 0.1371537, 0.2851381, T per axis
+0.1615621, 0.1127452, 0.3608583, 0.2094180, a2 0.0482345, 0.0667367.
 """
 import sys
 import time
@@ -33,10 +41,10 @@ def _scal(sc, grids, r):
     return sol, np.concatenate([s["temperature"], s["temperature_axis"].ravel(), s["a2"]])
 
 
-def main(points=(64, 96), c_max=6.5, bath=True):
+def main(points=(64, 96), c_max=6.5, bath=(1.5, 0.5)):
     sc = load_scene("paper_default")
-    if bath:
-        sc = sc.with_fields({"bath.temperature": [1.5, 0.5]})
+    if bath is not None:
+        sc = sc.with_fields({"bath.temperature": list(bath)})
     drv = an.driving(sc)
     p = an.PRESETS["draft"]
     acc = p.defect
@@ -46,8 +54,12 @@ def main(points=(64, 96), c_max=6.5, bath=True):
                     p.sizing_tol)
     theta = np.array([m["temperature_axis"] for m in s.moments])
     drift = np.array([m["drift"] for m in s.moments])
+    # a first level as in the pipeline (its first grid, the cheap quadrature): the tails
+    # extrapolated from the sizing grid (c_max 5) make the two-level preconditioner singular
+    s = ab.solve_on(sc, drv, theta, drift, p.points[0], c_max, p.resolution,
+                    ab.transfer_start(s), 1e-6, coarse_points=p.coarse_points)
     start = ab.transfer_start(s)
-    coarse = ab.build(sc, drv, theta, drift, 16, c_max, acc)
+    coarse = ab.build(sc, drv, theta, drift, p.coarse_points, c_max, p.resolution)
     out = []
     print("columns: T_1 T_2 | T_1x T_1y T_2x T_2y | a2_1 a2_2")
     for N in points:
@@ -55,6 +67,11 @@ def main(points=(64, 96), c_max=6.5, bath=True):
         grids, op, fps = ab.build(sc, drv, theta, drift, N, c_max, acc)
         pb = TwoLevelProblem(sc, grids, op, fps, coarse=coarse)
         r = anderson_richardson(pb, start(grids), tol=1e-8, max_iter=40, depth=5)
+        if not r.converged:
+            r2 = newton_krylov(TwoLevelProblem(sc, grids, op, fps, coarse=coarse),
+                               start(grids), tol=1e-8, max_newton=40)
+            r2.operator_calls += r.operator_calls
+            r = r2
         sol, x = _scal(sc, grids, r)
         out.append((N, sol, x, pb))
         start = ab.transfer_start(sol)
@@ -88,9 +105,17 @@ if __name__ == "__main__":
     from threadpoolctl import threadpool_limits
 
     threadpool_limits(limits=1, user_api="blas")
-    args = [a for a in sys.argv[1:] if not a.startswith("--")]
-    cm = float(sys.argv[sys.argv.index("--c-max") + 1]) if "--c-max" in sys.argv else 6.5
-    if "--c-max" in sys.argv:
-        args = [a for a in args if a != sys.argv[sys.argv.index("--c-max") + 1]]
+    argv = list(sys.argv[1:])
+
+    def option(name, default):
+        if name not in argv:
+            return default
+        i = argv.index(name)
+        value = argv[i + 1]
+        del argv[i:i + 2]
+        return value
+    cm = float(option("--c-max", 6.5))
+    bath = tuple(float(x) for x in option("--bath", "1.5,0.5").split(","))
+    args = [a for a in argv if not a.startswith("--")]
     main(tuple(int(a) for a in args[:2]) if len(args) >= 2 else (64, 96), cm,
-         "--iso" not in sys.argv)
+         None if "--iso" in argv else bath)

@@ -137,8 +137,18 @@ ACCURATE = CartesianResolution(4, 1.0, 5.0, 16, 5)
 paper_default (partner points per thermal speed and impact points dominate)."""
 
 
+BATH_REFERENCE = {"temperature": (0.1371537, 0.2851381),
+                  "temperature_axis": (0.1615621, 0.1127452, 0.3608583, 0.2094180),
+                  "a2": (0.0482345, 0.0667367)}
+"""Cartesian reference of the bath [1.5, 0.5] (``cartesian_bath_reference.py``: the accurate
+quadrature on 64^2 and 96^2 extrapolated, plus the refined quadrature's change on 64^2; grid
+part <= 6e-6 relative in T); the earlier one (96^2 plus the refined change) within 1e-5."""
+
+
 def solve_preset(name="draft", bath=False):
-    """``anisotropic.solve(scene, name)``: CPU time, the stage table and the scalars."""
+    """``anisotropic.solve(scene, name)``: CPU time, the stage table and the scalars, with their
+    errors against the reference (the bath: ``BATH_REFERENCE``; paper_default: the radial
+    solver's fine preset; T relative, a2 absolute) and error / bar."""
     import json
 
     sc = load_scene("paper_default")
@@ -157,6 +167,21 @@ def solve_preset(name="draft", bath=False):
     for k in ("temperature_axis", "a2"):
         print(f"{k} = {np.array2string(ds[k].values.ravel(), precision=8)} +- "
               f"{np.array2string(ds[k + '_error'].values.ravel(), formatter=fmt)}")
+    if bath:
+        ref = {k: np.array(v) for k, v in BATH_REFERENCE.items()}
+    else:
+        from kinetic.methods.grid import solve as radial_solve
+        r = radial_solve(sc, "fine")
+        ref = {"temperature": r.temperature.values, "a2": r.a2.values}
+    fmt = {"float": "{:.1e}".format}
+    for k, v in ref.items():
+        x, e = ds[k].values.ravel(), ds[k + "_error"].values.ravel()
+        scale = 1.0 if k == "a2" else np.abs(v)
+        print(f"{k}: error {np.array2string((x - v) / scale, formatter=fmt)}, bar "
+              f"{np.array2string(e / scale, formatter=fmt)}, |error| / bar "
+              f"{np.array2string(np.abs(x - v) / e, precision=2)}"
+              f" ({'absolute' if k == 'a2' else 'relative'}, against "
+              f"{'the Cartesian reference' if bath else 'the radial fine preset'})")
 
 
 if __name__ == "__main__":
