@@ -27,8 +27,13 @@ step whose stage is not positive is rejected). The steps land on the output time
 ``steady_tol`` stops once max_i |df_i/dt| / (nu_i f_i) <
 steady_tol (the steady solver's residual measure); Ctrl-C returns what was computed (status 1).
 
-Measured (paper_default, T_k = (0.2, 0.1), (0.4, 0.2), N = 16, the test quadrature, to t = 30,
-one thread): see tests/test_cartesian_relax.py::test_anisotropic_start_isotropises.
+Status (paper_default, T_k = (0.2, 0.1), (0.4, 0.2), one thread): N = 16 with the test
+quadrature to t = 30: DOP853 63 steps (16 rejected), 1015 operator calls, 28 s CPU; RK45 156
+steps, 1262 calls, 35 s; the end is the steady solution of the same grids (T_i,k within 2e-9,
+tests/test_cartesian_relax.py). Not working: the ``draft`` preset (N = 32, its quadrature) fails
+at t = 2e-9 (79 steps, 1400 calls, 274 s CPU: the steps collapse), and so does a drifting start
+at N = 12 (t = 2e-7): stage states with relative rates |df/dt| / f up to 1e23 at tail nodes. So
+``kinetic relax`` does not dispatch anisotropic scenes here yet.
 """
 from __future__ import annotations
 
