@@ -209,7 +209,10 @@ paper_default. The largest part of the bars is the grid part |X_64 - X_24| (abou
 absolute); they lie 15-100 times above these errors; the T_i,k errors are partly a cancellation: the accurate
 quadrature alone on 64^2 is +1.8e-5 to +1.0e-4 off the reference (its refined-quadrature
 change), and the result, with the disc's defect taken at the interpolated start, -4.7e-5 to
--1.4e-4 off that."""
+-1.4e-4 off that. A second bath, [1.4, 0.6], against its reference: T_i, T_i,k within -1.3e-5
+to -5.3e-5, a2 +4.3e-5, -3.7e-6 (bars 9.2e-4 to 1.6e-3; the earlier draft -2.7e-4 to -8.8e-4,
+its a2_1 bar missed by 1.3x), but 19.6 s: its sizing solve stalls at c_max 5 (166 calls of
+pseudo-transient continuation) before the full width converges (56 calls)."""
 
 
 def _preset(preset, overrides) -> CartesianPreset:

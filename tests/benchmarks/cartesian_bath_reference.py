@@ -19,7 +19,10 @@ Measured (bath [1.5, 0.5], 64 and 96, c_max 6.5; about 4 CPU minutes): X_64 = 0.
 0.2851640 (T_i), extrapolation's grid part <= 6e-6 relative in T, 3e-5 in a2; the refined
 quadrature's change on 64^2 -3.1e-5, -6.3e-5 (T_i), -3.3e-5, -2.9e-5, -7.5e-5, -4.2e-5 (T per
 axis), +6.4e-5, +7.3e-5 (a2, relative); reference T_i = 0.1371537, 0.2851381, T per axis
-0.1615621, 0.1127452, 0.3608583, 0.2094180, a2 0.0482345, 0.0667367.
+0.1615621, 0.1127452, 0.3608583, 0.2094180, a2 0.0482345, 0.0667367. Bath [1.4, 0.6]
+(``--bath 1.4,0.6``): grid part <= 5e-6 in T, 4e-5 in a2, refined change -1.9e-5 to -4.0e-5 in
+T; reference T_i = 0.1374034, 0.2858353, T per axis 0.1568923, 0.1179144, 0.3463025, 0.2253681,
+a2 0.0390989, 0.0514566.
 """
 import sys
 import time
@@ -49,9 +52,12 @@ def main(points=(64, 96), c_max=6.5, bath=(1.5, 0.5)):
     p = an.PRESETS["draft"]
     acc = p.defect
     theta, drift = an.start_state(sc, drv)
-    s = ab.solve_on(sc, drv, theta, drift, p.sizing_points, p.sizing_c_max,
-                    an.PRESETS["quick"].resolution, ab.maxwellian_start(sc, theta, drift),
-                    p.sizing_tol)
+    for cm in (p.sizing_c_max, p.c_max):      # as ``anisotropic.solve``: the full width where
+        s = ab.solve_on(sc, drv, theta, drift, p.sizing_points, cm,  # the narrow one stalls
+                        an.PRESETS["quick"].resolution, ab.maxwellian_start(sc, theta, drift),
+                        p.sizing_tol)
+        if s.result.converged:
+            break
     theta = np.array([m["temperature_axis"] for m in s.moments])
     drift = np.array([m["drift"] for m in s.moments])
     # a first level as in the pipeline (its first grid, the cheap quadrature): the tails
