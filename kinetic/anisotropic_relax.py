@@ -30,10 +30,11 @@ steady_tol (the steady solver's residual measure); Ctrl-C returns what was compu
 Status (paper_default, T_k = (0.2, 0.1), (0.4, 0.2), one thread): N = 16 with the test
 quadrature to t = 30: DOP853 63 steps (16 rejected), 1015 operator calls, 28 s CPU; RK45 156
 steps, 1262 calls, 35 s; the end is the steady solution of the same grids (T_i,k within 2e-9,
-tests/test_cartesian_relax.py). Not working: the ``draft`` preset (N = 32, its quadrature) fails
-at t = 2e-9 (79 steps, 1400 calls, 274 s CPU: the steps collapse), and so does a drifting start
-at N = 12 (t = 2e-7): stage states with relative rates |df/dt| / f up to 1e23 at tail nodes. So
-``kinetic relax`` does not dispatch anisotropic scenes here yet.
+tests/test_cartesian_relax.py). Not working: the ``draft`` preset (N = 32, its quadrature), where
+the steps collapse (without the fail-fast checks: t = 2e-9 after 79 steps, 1400 calls, 274 s
+CPU; with them: status 2 at the first trial step, 2.3e-9, after 36 calls and 4 s), and a
+drifting start at N = 12 (t = 2.2e-7; with the checks 68 calls, 1.6 s): stage states with
+relative rates |df/dt| / f up to 1e23 at tail nodes.
 """
 from __future__ import annotations
 
@@ -56,7 +57,9 @@ class CartesianRelaxPreset:
     """Grid points per axis and species, quadrature, half-width in thermal speeds; the
     integrator (``method`` of kinetic.anisotropic_relax_loop.METHODS), its relative tolerance
     ``rtol`` and absolute tolerance ``atol`` (relative to the bulk, on the nodes that carry the
-    moments) and the relative error ``tail_rtol`` allowed on the far tail."""
+    moments) and the relative error ``tail_rtol`` allowed on the far tail; the run fails (status
+    2) once a trial step is below ``min_step`` shortest collision times or after
+    ``max_rejected`` rejected trial steps in a row (kinetic.anisotropic_relax_loop)."""
 
     points: int = 20
     resolution: CartesianResolution = CartesianResolution()
@@ -65,11 +68,16 @@ class CartesianRelaxPreset:
     rtol: float = 1e-6
     atol: float = 1e-8
     tail_rtol: float = 0.1
+    min_step: float = 1e-8
+    max_rejected: int = 20
 
     def __post_init__(self):
         from .anisotropic_relax_loop import METHODS
         if self.method not in METHODS:
             raise ValueError(f"method = {self.method!r}: allowed are {', '.join(METHODS)}")
+        if not (self.min_step > 0 and self.max_rejected >= 1):
+            raise ValueError(f"min_step = {self.min_step!r}, max_rejected = "
+                             f"{self.max_rejected!r}: need a positive step and at least 1")
 
 
 PRESETS = {name: CartesianRelaxPreset(points=p.points[0], resolution=p.resolution,

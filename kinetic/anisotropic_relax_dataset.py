@@ -82,7 +82,8 @@ def relax_dataset(scene, drv, rate, u, records, stats, status, message, p, prese
         else "none (unequal frictions)",
         "solver_settings": json.dumps({"points": p.points, "method": p.method, "rtol": p.rtol,
                                        "atol": p.atol, "tail_rtol": p.tail_rtol,
-                                       "c_max": p.c_max,
+                                       "c_max": p.c_max, "min_step": p.min_step,
+                                       "max_rejected": p.max_rejected,
                                        "resolution": asdict(p.resolution)}),
     })
     return ds

@@ -18,6 +18,16 @@ carry the moments up to v^6 to atol relative to the bulk, the far tail to the re
 a step above the stability limit, is seen while it is small; with a bulk-only absolute
 tolerance the tail grew unseen and the run overflowed at t ~ 24).
 
+Failing fast (``CartesianRelaxPreset.min_step``, ``max_rejected``): where the steps collapse
+(measured: paper_default from a drifting start at N = 12, the trial steps fall from 8e-8 to
+5e-22 within t = 2.2e-7, 75 steps and 11 s CPU before scipy gives up; the ``draft`` preset,
+N = 32, 274 s) the run stops at the first trial step below ``min_step`` shortest collision
+times tau = 1 / max_i <nu_i> (<nu_i> the mean loss frequency of species i at the start) or at
+the ``max_rejected``-th rejected trial step in a row, status 2, the message naming t, the
+trial step and the reason. The trial step of a stage evaluation is read off scipy's stage
+times t + c_s h (``_Guard``); a trial step shortened to land on an output time is not
+counted.
+
 ``integrate`` is longer than 80 lines because its step loop (steps, gauge, outputs, early stop,
 interrupt and failure handling) shares one set of bookkeeping.
 """
@@ -79,6 +89,51 @@ def _atol(rate, f, p):
     return np.concatenate(out)
 
 
+class StepCollapse(RuntimeError):
+    """The steps have collapsed (module docstring: failing fast)."""
+
+
+class _Guard:
+    """The rate as the solver calls it, with the fail-fast checks of the module docstring.
+
+    Within one ``solver.step()`` (``begin`` sets its start time), the j-th call (0-based) is
+    stage s = j mod n_stages + 1 of try j // n_stages (scipy's ``rk_step``: stages 1 ..
+    n_stages - 1 at t + C[s] h, then f at t + h), so the trial step is (t_call - t) / C[s]."""
+
+    def __init__(self, rate, n_stages, C):
+        self.rate, self.n, self.C = rate, int(n_stages), np.asarray(C, float)
+        self.solver, self.t0, self.calls = None, 0.0, 0
+        self.min_step, self.max_rejected, self.tau = 0.0, 1 << 30, np.nan
+
+    def begin(self, solver, min_step, max_rejected, tau):
+        self.solver, self.min_step, self.max_rejected, self.tau = (solver, min_step,
+                                                                   max_rejected, tau)
+        self.t0, self.calls = float(solver.t), 0
+
+    def __call__(self, t, f):
+        if self.solver is not None:
+            j, self.calls = self.calls, self.calls + 1
+            s = j % self.n + 1
+            h = (float(t) - self.t0) / (self.C[s] if s < self.n else 1.0)
+            left = abs(self.solver.t_bound - self.t0)
+            if j // self.n >= self.max_rejected:
+                raise StepCollapse(f"steps collapsed: {self.max_rejected} rejected trial steps "
+                                   f"in a row, the last {h:.3g}")
+            if abs(h) < self.min_step and abs(h) < left * (1 - 1e-9):
+                raise StepCollapse(
+                    f"steps collapsed: trial step {h:.3g} below {self.min_step / self.tau:.3g}"
+                    f" of the shortest collision time {self.tau:.3g}")
+        return self.rate(t, f)
+
+
+def _collision_time(rate, f):
+    """tau = 1 / max_i <nu_i>, <nu_i> the loss frequency of species i averaged over f_i (nu of
+    the rate's last evaluation)."""
+    nus = [float((np.asarray(nu).ravel() * fi).sum() / fi.sum())
+           for nu, fi in zip(rate.nu, np.split(f, rate.off[1:-1]))]
+    return 1.0 / max(nus)
+
+
 def _state(rate, f, t):
     """The gauged f at t and its ln f per species; ValueError where f is not positive or the
     gauge fails."""
@@ -109,10 +164,15 @@ def integrate(scene, drv, grids, u0, t_end, out_times, p, preset_name, progress,
         if out_times[0] == 0.0:
             records.append(record(scene, rate, u, 0.0))
         # the steps land on the output times: t_bound is the next one
-        solver = METHODS[p.method](rate, 0.0, f, pending[0] if pending else t_end,
-                                   rtol=p.rtol, atol=_atol(rate, f, p))
+        cls = METHODS[p.method]
+        guard = _Guard(rate, cls.n_stages, cls.C)
+        solver = cls(guard, 0.0, f, pending[0] if pending else t_end, rtol=p.rtol,
+                     atol=_atol(rate, f, p))
+        tau = _collision_time(rate, f)      # nu of the solver's start-up calls, at and near f(0)
+        stats["collision_time"] = tau
         while True:
             calls = rate.evals
+            guard.begin(solver, p.min_step * tau, p.max_rejected, tau)
             msg = solver.step()
             if solver.status == "failed":
                 raise RuntimeError(msg or "step failed")

@@ -2,19 +2,25 @@
 Runge-Kutta on f): mass per species exact to round-off at every output time, the total
 momentum of a drift-free start 0, the steps landing on the output times, the start's
 anisotropy decaying; from a drifting start (slow, a strict xfail: the steps collapse) the
-momentum on its exact friction law."""
+momentum on its exact friction law; the same drifting start failing fast (status 2 within a
+few operator calls)."""
+import json
 from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from kinetic import anisotropic_relax as ar
+from kinetic.anisotropic import driving
+from kinetic.anisotropic_relax_rate import CartesianRate
+from kinetic.dataset import STATUS_FAILED
 from kinetic.operators.cartesian_collision import CartesianResolution
 from kinetic.scene import load_scene
 from kinetic.scene.initial import Initial
 
 TINY = CartesianResolution(partner=3, panel_width=1.5, partner_range=5.0, angles=8, impact=2)
 TIMES = [0.0, 0.05, 0.1, 0.2]
+DRIFTING = Initial(axis_temperatures=((0.2, 0.1), (0.4, 0.2)), drift=((0.1, -0.05), (0.0, 0.02)))
 
 
 def _run(initial, method="RK45"):
@@ -41,15 +47,41 @@ def test_drift_free_start_mass_exact_momentum_zero():
                    "t ~ 2e-7 (N = 12): stage states with relative rates |df/dt| / f up to 1e23 "
                    "at tail nodes (known, not solved)")
 def test_drifting_start_momentum_on_its_law():
-    _, ds = _run(Initial(axis_temperatures=((0.2, 0.1), (0.4, 0.2)),
-                          drift=((0.1, -0.05), (0.0, 0.02))))
+    _, ds = _run(DRIFTING)
     assert int(ds["status"]) == 0, ds.attrs["message"]
     assert np.max(np.abs(ds["mass_residual_t"].values)) < 1e-14
     P, law = ds["momentum_t"].values, ds["momentum_law_t"].values
     assert np.max(np.abs(P[0])) > 1e-3                       # a drifting start
     assert np.max(np.abs(P - law)) < 1e-15
-    import json
     stats = json.loads(ds.attrs["relax_stats"])
     # what the gauge removed: the integrator's error on P (the law is linear: small)
     assert 0.0 <= stats["max_momentum_projection"] < 1e-8
     assert stats["steps"] > 0 and stats["evals"] >= 6 * stats["steps"]
+
+
+def test_collapsing_steps_fail_fast():
+    """The drifting start whose steps collapse (before the fail-fast checks: 75 steps, 712
+    operator calls, 11 s CPU, scipy's 'step size too small' at trial steps of 5e-22) stops at
+    the first trial step below 1e-8 collision times: status 2, the message naming t, the step
+    and the reason; measured 5 steps, 68 calls, 1.6 s CPU."""
+    sc = load_scene("paper_default")
+    p = replace(ar.PRESETS["quick"], points=12, resolution=TINY, method="RK45")
+    st = ar.start_of(sc, DRIFTING)
+    grids = ar.relax_grids(sc, driving(sc), st, p)
+    CartesianRate(sc, driving(sc), grids, TINY)(0.0, np.exp(ar.initial_y(grids, st)))  # compiled
+    ds = ar.relax(sc, TIMES[-1], output_times=TIMES, preset=p, initial=DRIFTING)
+    assert int(ds["status"]) == STATUS_FAILED
+    msg = ds.attrs["message"]
+    assert "steps collapsed: trial step" in msg and "of the shortest collision time" in msg, msg
+    assert "failed at t = 2." in msg and "e-07" in msg, msg
+    stats = json.loads(ds.attrs["relax_stats"])
+    assert 0.1 < stats["collision_time"] < 1.0
+    assert stats["evals"] < 200, stats
+    assert stats["cpu_time"] < 8.0, stats
+    assert ds["t"].values[-1] < 1e-6                  # the last state recorded
+    # the rejected-in-a-row limit alone also stops it
+    q = replace(p, min_step=1e-30, max_rejected=3)
+    ds = ar.relax(sc, TIMES[-1], output_times=TIMES, preset=q, initial=DRIFTING)
+    assert int(ds["status"]) == STATUS_FAILED
+    assert "3 rejected trial steps in a row" in ds.attrs["message"], ds.attrs["message"]
+    assert json.loads(ds.attrs["relax_stats"])["cpu_time"] < 20.0
