@@ -164,17 +164,21 @@ class CartesianPreset:
     #                               thermal speeds (``operators.cartesian_disc``; 0: off)
     refined_source: bool = False  # the refined quadrature's defect on quadrature_points carried
     #                               into points[1]'s source as well
+    defect_points: int = 0        # the defect pipeline's first grid in place of points[0] (0:
+    #                               points[0]; a ``points`` override clears it). points[0] stays
+    #                               the coarser grid of the relaxation preset of the same name
 
 
 PRESETS = {
     "quick": CartesianPreset(points=(16, 24), resolution=CartesianResolution(3, 1.5, 5.0, 10, 3),
                              tol=1e-7, sizing_points=0, c_max=6.5, quadrature_check=False),
-    "draft": CartesianPreset(points=(24, 64), resolution=CartesianResolution(3, 1.5, 5.0, 10, 3),
-                             tol=3e-5, sizing_points=16, c_max=6.5, coarse_points=12,
-                             sizing_tol=1e-2, defect=CartesianResolution(4, 1.0, 5.0, 16, 5),
-                             defect_check=18, quadrature_points=12, defect_disc=2.5,
-                             defect_factor=2.0, refresh_fine=True, anderson=3,
-                             coarse_anderson=True, max_richardson=15, scalar_tol=3e-5),
+    "draft": CartesianPreset(points=(32, 64), resolution=CartesianResolution(3, 1.5, 5.0, 10, 3),
+                             defect_points=24, tol=3e-5, sizing_points=16, c_max=6.5,
+                             coarse_points=12, sizing_tol=1e-2,
+                             defect=CartesianResolution(4, 1.0, 5.0, 16, 5), defect_check=18,
+                             quadrature_points=12, defect_disc=2.5, defect_factor=2.0,
+                             refresh_fine=True, anderson=3, coarse_anderson=True,
+                             max_richardson=15, scalar_tol=3e-5),
     "draft-direct": CartesianPreset(points=(20, 32),
                                     resolution=CartesianResolution(4, 1.5, 5.0, 16, 3), tol=1e-8,
                                     sizing_points=16, c_max=6.5),
@@ -192,7 +196,8 @@ the quick quadrature plus the defect of the quadrature (4, 1.0, 5, 16, 5), withi
 earlier draft: the draft quadrature on 20 and 32, Richardson and a quadrature check. ``draft``
 iterates by Anderson-accelerated Richardson with a stop on the observables (``anderson``,
 ``coarse_anderson``, ``scalar_tol``) and forms the coarse Jacobian again at the 64 x 64 start
-(``refresh_fine``). The defect is measured on 24 x 24 and carried to 64 x 64 outside the central
+(``refresh_fine``). The defect is measured on 24 x 24 (``defect_points``; points[0] = 32 is
+the grid of the ``draft`` relaxation preset) and carried to 64 x 64 outside the central
 disc of 2.5 thermal speeds; inside it the accurate quadrature is evaluated on 64 x 64 itself at
 the start (``defect_disc``, ``operators.cartesian_disc``): the defect carried from 32 x 32 alone
 has a spike at the nodes next to the partner's drift and a bulk part that change with the grid,
@@ -206,13 +211,14 @@ reference; paper_default 7.9 s, T_i -9.8e-6, -5.2e-5 (bars 1.5e-3, 1.2e-3), a2 +
 +5e-7 against the radial fine preset. The earlier draft (points 32 and 64, no disc, checks on
 24 and 16, scalar_tol 1e-5): 11.5-12.6 s and T_i,k -4.7e-4 to -1.8e-3 on the bath, 9.1-9.9 s on
 paper_default. The largest part of the bars is the grid part |X_64 - X_24| (about 1e-4
-absolute); they lie 15-100 times above these errors; the T_i,k errors are partly a cancellation: the accurate
-quadrature alone on 64^2 is +1.8e-5 to +1.0e-4 off the reference (its refined-quadrature
-change), and the result, with the disc's defect taken at the interpolated start, -4.7e-5 to
--1.4e-4 off that. A second bath, [1.4, 0.6], against its reference: T_i, T_i,k within -1.3e-5
-to -5.3e-5, a2 +4.3e-5, -3.7e-6 (bars 9.2e-4 to 1.6e-3; the earlier draft -2.7e-4 to -8.8e-4,
-its a2_1 bar missed by 1.3x), but 19.6 s: its sizing solve stalls at c_max 5 (166 calls of
-pseudo-transient continuation) before the full width converges (56 calls)."""
+absolute); they lie 15-100 times above these errors. The T_i,k errors are partly a
+cancellation: the accurate quadrature alone on 64^2 is +1.8e-5 to +1.0e-4 off the reference
+(its refined-quadrature change), and the result, with the disc's defect taken at the
+interpolated start, -4.7e-5 to -1.4e-4 off that. A second bath, [1.4, 0.6], against its
+reference: T_i, T_i,k within -1.3e-5 to -5.3e-5, a2 +4.3e-5, -3.7e-6 (bars 9.2e-4 to 1.6e-3;
+the earlier draft -2.7e-4 to -8.8e-4, its a2_1 bar missed by 1.3x), but 19.6 s: its sizing
+solve stalls at c_max 5 (166 calls of pseudo-transient continuation) before the full width
+converges (56 calls)."""
 
 
 def _preset(preset, overrides) -> CartesianPreset:
@@ -231,7 +237,7 @@ def _preset(preset, overrides) -> CartesianPreset:
         pts = (int(pts),) if np.isscalar(pts) else tuple(int(x) for x in pts)
         if any(x < 12 for x in pts):
             raise ValueError(f"points = {pts}: each Cartesian grid needs at least 12 per axis")
-        p = replace(p, points=pts)
+        p = replace(p, points=pts, defect_points=0)
     overrides.pop("points", None)
     for k in list(overrides):
         if k in CartesianPreset.__dataclass_fields__ and overrides[k] is not None:
@@ -321,6 +327,10 @@ def _solve(scene, preset, progress, axis_temperatures, forces, overrides):
                                mres, eres, calls + more, time.perf_counter() - t0, parts=parts)
         ds.attrs["stages"] = json.dumps([[f"sizing {p.sizing_points}^2", calls, None]]
                                         + [[a, b, round(c, 3)] for a, b, c in stages])
+        if p.defect_points:
+            settings = json.loads(ds.attrs["solver_settings"])
+            settings["points"] = [int(p.defect_points), int(p.points[1])]
+            ds.attrs["solver_settings"] = json.dumps(settings)
         return ds
     sols = []
     for N in p.points:

@@ -1,8 +1,9 @@
 """The Cartesian steady pipeline with a quadrature defect correction and its error budget
 (``anisotropic.solve`` with a preset whose ``defect`` is set; docs/numerics.md#steady-solver).
 
-Stages, grids M < N (the preset's ``points``), the cheap quadrature c (the preset's
-``resolution``) and the accurate one a (``defect``), ``operators.cartesian_defect``:
+Stages, grids M < N (the preset's ``points``, M = ``defect_points`` where set), the cheap
+quadrature c (the preset's ``resolution``) and the accurate one a (``defect``),
+``operators.cartesian_defect``:
 
 1. M x M, cheap quadrature, Newton-Krylov to ``defect_tol`` (two-level preconditioner);
 2. the defect d_M = R_a - R_c at that state (one call per quadrature on M x M);
@@ -192,7 +193,9 @@ def defect_pipeline(scene, drv, p, theta, drift, start, prog, timer=time.process
     {part: {scalar: array}}, operator calls, stage table [(name, calls, CPU s)])."""
     from . import anisotropic_build as an
 
-    M, N = (int(x) for x in p.points)
+    M, N = int(p.defect_points or p.points[0]), int(p.points[1])
+    if M >= N:
+        raise ValueError(f"defect pipeline grids {M} and {N}: the first must be the coarser")
     K, Q = int(p.defect_check), int(p.quadrature_points)
     if p.defect_at_start and Q <= 0:
         raise ValueError("defect_at_start needs quadrature_points > 0 (no cheap-only solve to "

@@ -347,7 +347,8 @@ def test_defect_pipeline_reduces_to_the_direct_solve_and_covers_its_temperature_
     drv = driving(sc)
     theta = np.array([[0.14, 0.14], [0.29, 0.29]])
     drift = np.zeros((2, 2))
-    p = replace(an.PRESETS["draft"], points=(12, 16), defect_check=10, coarse_points=8,
+    p = replace(an.PRESETS["draft"], points=(12, 16), defect_points=0, defect_check=10,
+                coarse_points=8,
                 resolution=TINY, defect=TINY, tol=1e-5, defect_tol=1e-7, c_max=5.0,
                 quadrature_points=8)
     # the start of the pipeline's first grid as in ``solve``: a sizing solve

@@ -78,3 +78,17 @@ def test_disc_defect_changes_the_disc_and_little_else(bath):
         # outside: only the corrections' change of the gain, a small fraction of the gain
         rel = np.abs(a[~m]) / (G / (n * np.exp(ui)))[~m]
         assert 0.0 < rel.max() < 0.05
+
+
+def test_defect_points_and_the_points_override():
+    """``defect_points`` replaces points[0] in the defect pipeline only; a ``points`` override
+    clears it; the first grid must be the coarser."""
+    from dataclasses import replace
+
+    from kinetic.anisotropic_defect import defect_pipeline
+
+    p = an._preset("draft", {"points": (20, 40)})
+    assert p.points == (20, 40) and p.defect_points == 0
+    q = replace(an.PRESETS["draft"], points=(12, 16), defect_points=16)
+    with pytest.raises(ValueError, match="coarser"):
+        defect_pipeline(None, None, q, None, None, None, lambda s: None)
