@@ -169,6 +169,11 @@ class CartesianPreset:
     #                               the coarser grid of the relaxation preset of the same name
 
 
+#: pseudo-transient steps allowed to the sizing solve on the narrow width before the full one
+#: (paper_default with the bath [1.4, 0.6]: 18.4 -> 14.5 s CPU at draft; [1.2, 0.8] needs
+#: between 6 and 10 of them: with 5 its full-width fallback failed)
+NARROW_PTC = 20
+
 PRESETS = {
     "quick": CartesianPreset(points=(16, 24), resolution=CartesianResolution(3, 1.5, 5.0, 10, 3),
                              tol=1e-7, sizing_points=0, c_max=6.5, quadrature_check=False),
@@ -297,10 +302,12 @@ def _solve(scene, preset, progress, axis_temperatures, forces, overrides):
         # narrower grid, the quick quadrature and a loose tolerance (24 instead of 77 calls)
         # a force: the full width at once (c_max 5 stalls, below). Not for an anisotropic
         # bath: [1.5, 0.5] converges at c_max 5 in 32 calls, at 6.5 from the Maxwellian in 60
+        # the narrow width is a fast path: at most NARROW_PTC pseudo-transient steps on it
+        # ([1.4, 0.6] stalled there for 166, 222 calls, then the full width took 56)
         cm = p.c_max if np.any(drv.force != 0) else p.sizing_c_max
         sol = solve_on(scene, drv, theta, drift, p.sizing_points, cm,
                        PRESETS["quick"].resolution, start, max(p.tol, p.sizing_tol),
-                       prog("sizing"))
+                       prog("sizing"), max_ptc=NARROW_PTC if cm < p.c_max else 60)
         calls += sol.result.operator_calls
         if not sol.result.converged and cm < p.c_max:
             # too narrow for this scene (a drifting species: paper_default with a force 0.05

@@ -57,13 +57,14 @@ def scalars(scene, sol: Solution) -> dict:
 
 
 def solve_on(scene, drv, theta, drift, points, c_max, res, u_start, tol, progress=None,
-             max_newton=30, shift=0.5, coarse_points=None, source=None) -> Solution:
+             max_newton=30, shift=0.5, coarse_points=None, source=None, max_ptc=60) -> Solution:
     """One steady solve on grids built from ``theta`` (S, 2) and ``drift`` (S, 2); ``u_start``
     is a callable grid_list -> list of ln f (the start on the new grids). ``coarse_points``:
     the two-level preconditioner with the nonlocal Jacobian on that coarse grid
     (``solvers.cartesian_two_level``; only when smaller than ``points``), else the local one.
     ``source``: None or a callable grid_list -> list of (N, N) arrays added to the residual
-    (a quadrature defect, ``operators.cartesian_defect``)."""
+    (a quadrature defect, ``operators.cartesian_defect``). ``max_ptc``: the most
+    pseudo-transient steps of ``newton_krylov``."""
     grids, op, fps = build(scene, drv, theta, drift, points, c_max, res, shift=shift)
     src = None if source is None else source(grids)
     if coarse_points is not None and int(coarse_points) < int(points):
@@ -73,7 +74,7 @@ def solve_on(scene, drv, theta, drift, points, c_max, res, u_start, tol, progres
     else:
         problem = Problem(scene, grids, op, fps, source=src)
     r = newton_krylov(problem, u_start(grids), tol=tol, max_newton=max_newton,
-                      progress=progress)
+                      progress=progress, max_ptc=max_ptc)
     mom = [g.moments(ui, m) for g, ui, m in zip(grids, r.u, scene.masses)]
     return Solution(grids, r.u, r, mom)
 
