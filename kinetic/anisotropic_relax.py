@@ -14,8 +14,11 @@ Grids: one fixed Cartesian grid per species for the whole run (no regridding), c
 between the start's drift and the steady drift expected from the closure
 (``anisotropic.start_state``), scaled per axis to the larger of the start's and the expected
 temperature and widened by half the drift change, so that it holds the start and the end. No
-slaved ring and no raised tail: the discrete equation is the steady solver's
-(``anisotropic.solve_on`` on the same grids has its fixed point), and the start's tail is the
+slaved ring and no raised tail. The grids (:class:`RelaxGrid`) cap the extrapolation of ln f
+beyond them at the lowest boundary value (the steady solver's grids: at the highest), which
+keeps the tail-filling transient integrable; the discrete equation is then the steady
+solver's up to that cap (``CartesianRelaxPreset.low_cap`` = 0 gives the steady solver's
+equation, whose fixed point ``anisotropic.solve_on`` on the same grids finds). The start's tail is the
 Maxwellian's own (a tail raised to a flat floor makes the operators' extrapolation beyond the
 grid non-decaying: measured, the corner nodes then rise to ln f - ln f_max ~ -7 and T_i grows
 fivefold by t = 0.3).
@@ -27,14 +30,16 @@ step whose stage is not positive is rejected). The steps land on the output time
 ``steady_tol`` stops once max_i |df_i/dt| / (nu_i f_i) <
 steady_tol (the steady solver's residual measure); Ctrl-C returns what was computed (status 1).
 
-Status (paper_default, T_k = (0.2, 0.1), (0.4, 0.2), one thread): N = 16 with the test
-quadrature to t = 30: DOP853 63 steps (16 rejected), 1015 operator calls, 28 s CPU; RK45 156
-steps, 1262 calls, 35 s; the end is the steady solution of the same grids (T_i,k within 2e-9,
-tests/test_cartesian_relax.py). Not working: the ``draft`` preset (N = 32, its quadrature), where
-the steps collapse (without the fail-fast checks: t = 2e-9 after 79 steps, 1400 calls, 274 s
-CPU; with them: status 2 at the first trial step, 2.3e-9, after 36 calls and 4 s), and a
-drifting start at N = 12 (t = 2.2e-7; with the checks 68 calls, 1.6 s): stage states with
-relative rates |df/dt| / f up to 1e23 at tail nodes.
+Status (paper_default, one thread, CPU): with the grids' own cap (low_cap = 0), T_k = (0.2,
+0.1), (0.4, 0.2) at N = 16 with the test quadrature to t = 30: DOP853 63 steps, 1015 operator
+calls, 28 s; the end the steady solution of the same grids (T_i,k within 2e-9,
+tests/test_cartesian_relax.py); but the steps collapse for the draft preset (N = 32) from that
+start, for T_x = 1.6 T_i, T_y = 0.6 T_i at N = 16 (both at t = 0) and for a drifting start
+at N = 12 (t = 2.2e-7; the fail-fast checks stop them within 2-70 operator calls, before
+them 274 s at N = 32). With the low cap (default): T_x = 1.6 T_i, T_y = 0.6 T_i to t = 3
+with the ``quick`` preset 32 steps, 395 calls, 20 s; ``draft-direct`` to t = 1 44 steps,
+102 s; ``draft`` to t = 0.3 21 steps, 49 s; the drifting start at N = 12 to t = 0.2 9 steps,
+1.1 s. :data:`WORKING_PRESETS`: those run by ``kinetic relax``.
 """
 from __future__ import annotations
 
@@ -49,7 +54,7 @@ from .grid.cartesian import CartesianGrid
 from .operators.cartesian_collision import CartesianResolution
 from .relaxation import check_times
 
-__all__ = ["PRESETS", "CartesianRelaxPreset", "relax", "relax_grids"]
+__all__ = ["PRESETS", "WORKING_PRESETS", "CartesianRelaxPreset", "relax", "relax_grids"]
 
 
 @dataclass(frozen=True)
@@ -59,7 +64,11 @@ class CartesianRelaxPreset:
     ``rtol`` and absolute tolerance ``atol`` (relative to the bulk, on the nodes that carry the
     moments) and the relative error ``tail_rtol`` allowed on the far tail; the run fails (status
     2) once a trial step is below ``min_step`` shortest collision times or after
-    ``max_rejected`` rejected trial steps in a row (kinetic.anisotropic_relax_loop)."""
+    ``max_rejected`` rejected trial steps in a row (kinetic.anisotropic_relax_loop).
+    ``low_cap``: for the first ``low_cap`` shortest collision times (default: throughout) the
+    grids cap the extrapolated ln f one e-fold above the lowest value on their boundary ring,
+    then above the highest, as the steady solver's grids (:class:`RelaxGrid`; 0: the latter
+    throughout, the steady solver's discrete equation)."""
 
     points: int = 20
     resolution: CartesianResolution = CartesianResolution()
@@ -70,14 +79,16 @@ class CartesianRelaxPreset:
     tail_rtol: float = 0.1
     min_step: float = 1e-8
     max_rejected: int = 20
+    low_cap: float = float("inf")
 
     def __post_init__(self):
         from .anisotropic_relax_loop import METHODS
         if self.method not in METHODS:
             raise ValueError(f"method = {self.method!r}: allowed are {', '.join(METHODS)}")
-        if not (self.min_step > 0 and self.max_rejected >= 1):
+        if not (self.min_step > 0 and self.max_rejected >= 1 and self.low_cap >= 0):
             raise ValueError(f"min_step = {self.min_step!r}, max_rejected = "
-                             f"{self.max_rejected!r}: need a positive step and at least 1")
+                             f"{self.max_rejected!r}, low_cap = {self.low_cap!r}: need a "
+                             "positive step, at least 1 and a time >= 0")
 
 
 PRESETS = {name: CartesianRelaxPreset(points=p.points[0], resolution=p.resolution,
@@ -85,6 +96,46 @@ PRESETS = {name: CartesianRelaxPreset(points=p.points[0], resolution=p.resolutio
            for (name, p), rtol in zip(STEADY_PRESETS.items(), (1e-5, 1e-6, 1e-7))}
 """The coarser grid and the quadrature of the steady Cartesian preset of the same name
 (kinetic.anisotropic.PRESETS), and the integrator's tolerances."""
+
+WORKING_PRESETS = ("quick",)
+"""The presets ``kinetic relax`` runs on anisotropic scenes (kinetic.methods.relax_run):
+measured to integrate T_x = 1.6 T_i, T_y = 0.6 T_i on paper_default to t = 3 (module
+docstring; draft-direct and draft measured to t = 1 and 0.3 only)."""
+
+
+class RelaxGrid(CartesianGrid):
+    """A CartesianGrid whose extrapolation of ln f beyond the grid is capped, while
+    ``low_cap`` is on, one e-fold above the *lowest* value on the boundary ring (off:
+    CartesianGrid.cap, one e-fold above the highest).
+
+    Why: the gain at the corner and edge nodes takes ln f at points beyond the grid, where the
+    interpolant extrapolates. On a square grid the lowest boundary value (a corner's, ~ -2
+    c_max^2 for a Maxwellian) lies some 40 e-folds below the highest (an edge's middle), so
+    with the grid's own cap an extrapolation that turns non-decaying may rise 40 e-folds above
+    the corner. Measured (paper_default, T_x = 1.6 T_i, T_y = 0.6 T_i, N = 16, the test
+    quadrature): the first stage of 2e-9 raises the filling edge nodes (|df/dt| / f ~ 7e11 at
+    the start) by ~ 1400, the extrapolation beyond them turns upwards and the corners' gain
+    jumps to 3.5e28 f; the edge nodes of the other species then have rates changing from 3e2
+    f to 1.4e10 f between stages, a Runge-Kutta stage (negative coefficients) is negative, and
+    the steps collapse at t = 0. With the low cap the same run reaches t = 1 in 36 steps.
+    The low cap changes the discrete equation (Maxwellians are no longer exact beyond the
+    edges), and it is stiffer near steady: from T_k = (0.2, 0.1), (0.4, 0.2) at N = 16 to
+    t = 30, 725 steps, 10698 operator calls, 289 s CPU, against 63 steps with the grid's own
+    cap. ``CartesianRelaxPreset.low_cap`` (collision times, default throughout) switches to
+    the grid's own cap; measured, switching after 3 collision times from T_x = 1.6 T_i, T_y
+    = 0.6 T_i collapses the steps at the switch; after 1 collision time from T_k = (0.2, 0.1),
+    (0.4, 0.2) the run goes on (56 steps to t = 30) but ends 1.2e-4 in T_i,k off the steady
+    solution of the grids' own cap, whereas with that cap throughout it ends within 5e-10."""
+
+    low_cap = True
+
+    def cap(self, u: np.ndarray) -> float:
+        if self.low_cap:
+            return float(min(u[0].min(), u[-1].min(), u[:, 0].min(), u[:, -1].min())) + 1.0
+        return CartesianGrid.cap(u)
+
+    def set_low_cap(self, on: bool) -> None:
+        object.__setattr__(self, "low_cap", bool(on))
 
 
 @dataclass
@@ -173,8 +224,9 @@ def relax_grids(scene, drv: Driving, start: Start, p: CartesianRelaxPreset):
     grids = []
     for i, m in enumerate(scene.masses):
         s = np.sqrt(2 * theta[i] / m) + np.abs(start.drift[i] - drift_end[i]) / (2 * p.c_max)
-        grids.append(CartesianGrid(int(p.points), tuple(map(float, centre[i])),
-                                   tuple(map(float, s)), float(p.c_max)))
+        grids.append(RelaxGrid(int(p.points), tuple(map(float, centre[i])),
+                               tuple(map(float, s)), float(p.c_max)))
+        grids[-1].set_low_cap(p.low_cap > 0)
         cold = np.sqrt(2 * np.minimum(start.axis_temperatures[i], theta_end[i]) / m)
         per = cold / grids[-1].h
         if np.min(per) < 0.75:

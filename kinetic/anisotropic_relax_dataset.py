@@ -84,6 +84,8 @@ def relax_dataset(scene, drv, rate, u, records, stats, status, message, p, prese
                                        "atol": p.atol, "tail_rtol": p.tail_rtol,
                                        "c_max": p.c_max, "min_step": p.min_step,
                                        "max_rejected": p.max_rejected,
+                                       "low_cap": p.low_cap if np.isfinite(p.low_cap)
+                                       else "throughout",
                                        "resolution": asdict(p.resolution)}),
     })
     return ds

@@ -28,6 +28,10 @@ trial step and the reason. The trial step of a stage evaluation is read off scip
 times t + c_s h (``_Guard``); a trial step shortened to land on an output time is not
 counted.
 
+Extrapolation cap: for the first ``low_cap`` collision times (default throughout) the grids'
+cap is the low one of kinetic.anisotropic_relax.RelaxGrid; a step lands on the switch, after
+which the run integrates the steady solver's equation.
+
 ``integrate`` is longer than 80 lines because its step loop (steps, gauge, outputs, early stop,
 interrupt and failure handling) shares one set of bookkeeping.
 """
@@ -170,6 +174,13 @@ def integrate(scene, drv, grids, u0, t_end, out_times, p, preset_name, progress,
                      atol=_atol(rate, f, p))
         tau = _collision_time(rate, f)      # nu of the solver's start-up calls, at and near f(0)
         stats["collision_time"] = tau
+        capped = [g for g in rate.grids if getattr(g, "low_cap", False)]
+        t_cap = p.low_cap * tau if capped else 0.0
+
+        def bound(t):                       # the next output time or the end of the low cap
+            b = pending[0] if pending else t_end
+            return min(b, t_cap) if t < t_cap else b
+        solver.t_bound = bound(0.0)
         while True:
             calls = rate.evals
             guard.begin(solver, p.min_step * tau, p.max_rejected, tau)
@@ -182,6 +193,12 @@ def integrate(scene, drv, grids, u0, t_end, out_times, p, preset_name, progress,
             f, u = _state(rate, raw, t)
             _projections(stats, rate, raw, f)
             solver.y = f
+            if capped and t >= t_cap:         # the steady solver's equation from here on
+                for g in capped:
+                    g.set_low_cap(False)
+                capped = []
+                solver.f = rate(t, f)
+                stats["low_cap_until"] = t
             if pending and t >= pending[0]:
                 records.append(record(scene, rate, u, t))
                 pending.pop(0)
@@ -193,8 +210,8 @@ def integrate(scene, drv, grids, u0, t_end, out_times, p, preset_name, progress,
                 break
             if t >= t_end:
                 break
-            if solver.status == "finished":       # on an output time: on to the next
-                solver.t_bound = pending[0] if pending else t_end
+            if solver.status == "finished":       # on a bound: on to the next
+                solver.t_bound = bound(t)
                 solver.status = "running"
             solver.atol = _atol(rate, f, p)
     except KeyboardInterrupt:

@@ -119,9 +119,10 @@ def test_anisotropic_start_isotropises():
     """paper_default from T_k = (0.2, 0.1), (0.4, 0.2) at N = 16 to t = 30 (DOP853: 63 steps,
     1015 operator calls, 28 s CPU): T_x = T_y per species to the grid's own anisotropy (the
     grids are scaled to the start's wider axis) and the final state the steady solution of
-    the same grids and quadrature (T_i,k within 2e-9)."""
+    the same grids and quadrature (T_i,k within 2e-9). With the grids' own extrapolation cap
+    (low_cap = 0), the steady solver's discrete equation."""
     sc = scene()
-    p = replace(ar.PRESETS["quick"], points=16, resolution=TINY)
+    p = replace(ar.PRESETS["quick"], points=16, resolution=TINY, low_cap=0.0)
     ds = ar.relax(sc, 30.0, output_times=[0.0, 10.0, 30.0], preset=p,
                   initial=Initial(axis_temperatures=((0.2, 0.1), (0.4, 0.2))))
     assert int(ds["status"]) == 0, ds.attrs["message"]
@@ -137,6 +138,29 @@ def test_anisotropic_start_isotropises():
     assert sol.result.converged
     want = np.array([m["temperature_axis"] for m in sol.moments])
     assert np.max(np.abs(Tk[-1] - want)) < 1e-7        # the quick preset's steady tolerance
+
+
+@pytest.mark.slow
+def test_low_cap_integrates_the_start_that_collapses_without_it():
+    """T_x = 1.6 T_i, T_y = 0.6 T_i (the notebook's start) at N = 16: with the grids' own
+    extrapolation cap the steps collapse at t = 0 (fail fast, status 2); with the low cap of
+    anisotropic_relax.RelaxGrid it reaches t = 1 (measured 36 steps, 15 s CPU) with the
+    anisotropy decaying, mass exact and the momentum zero."""
+    sc = scene()
+    T = np.array([0.13801177, 0.28819722])       # the quick preset's steady temperatures
+    ini = Initial(axis_temperatures=[[1.6 * t, 0.6 * t] for t in T])
+    p = replace(ar.PRESETS["quick"], points=16, resolution=TINY)
+    assert np.isinf(p.low_cap)
+    bad = ar.relax(sc, 1.0, output_times=[0.0, 1.0], preset=replace(p, low_cap=0.0),
+                   initial=ini)
+    assert int(bad["status"]) == 2 and "steps collapsed" in bad.attrs["message"]
+    ds = ar.relax(sc, 1.0, output_times=[0.0, 0.5, 1.0], preset=p, initial=ini)
+    assert int(ds["status"]) == 0, ds.attrs["message"]
+    Tk = ds["temperature_axis_t"].values
+    gap = np.abs(Tk[..., 0] - Tk[..., 1])
+    assert np.all(gap[-1] < 0.5 * gap[0]) and np.all(np.diff(gap, axis=0) < 0)  # 0.03, 0.28
+    assert np.max(np.abs(ds["mass_residual_t"].values)) < 1e-14
+    assert np.max(np.abs(ds["momentum_t"].values)) < 1e-13
 
 
 def test_rate_is_nan_for_states_that_are_not_positive():

@@ -1,14 +1,13 @@
 """Short anisotropic relaxations on tiny Cartesian grids (kinetic.anisotropic_relax, explicit
 Runge-Kutta on f): mass per species exact to round-off at every output time, the total
 momentum of a drift-free start 0, the steps landing on the output times, the start's
-anisotropy decaying; from a drifting start (slow, a strict xfail: the steps collapse) the
-momentum on its exact friction law; the same drifting start failing fast (status 2 within a
-few operator calls)."""
+anisotropy decaying; from a drifting start the momentum on its exact friction law; the same
+drifting start on grids with the steady solver's extrapolation cap, where the steps collapse,
+failing fast (status 2 within a few operator calls)."""
 import json
 from dataclasses import replace
 
 import numpy as np
-import pytest
 
 from kinetic import anisotropic_relax as ar
 from kinetic.anisotropic import driving
@@ -42,11 +41,9 @@ def test_drift_free_start_mass_exact_momentum_zero():
     assert np.all(ds["f2d_t"].values > 0)
 
 
-@pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="from a drifting anisotropic start the steps collapse at "
-                   "t ~ 2e-7 (N = 12): stage states with relative rates |df/dt| / f up to 1e23 "
-                   "at tail nodes (known, not solved)")
 def test_drifting_start_momentum_on_its_law():
+    """With the grids' cap of the extrapolated ln f at the lowest boundary value
+    (anisotropic_relax.RelaxGrid; with the grid's own cap the steps collapse at t = 2.2e-7)."""
     _, ds = _run(DRIFTING)
     assert int(ds["status"]) == 0, ds.attrs["message"]
     assert np.max(np.abs(ds["mass_residual_t"].values)) < 1e-14
@@ -60,12 +57,13 @@ def test_drifting_start_momentum_on_its_law():
 
 
 def test_collapsing_steps_fail_fast():
-    """The drifting start whose steps collapse (before the fail-fast checks: 75 steps, 712
+    """The drifting start on grids with their own extrapolation cap, whose steps collapse
+    (before the fail-fast checks: 75 steps, 712
     operator calls, 11 s CPU, scipy's 'step size too small' at trial steps of 5e-22) stops at
     the first trial step below 1e-8 collision times: status 2, the message naming t, the step
     and the reason; measured 5 steps, 68 calls, 1.6 s CPU."""
     sc = load_scene("paper_default")
-    p = replace(ar.PRESETS["quick"], points=12, resolution=TINY, method="RK45")
+    p = replace(ar.PRESETS["quick"], points=12, resolution=TINY, method="RK45", low_cap=0.0)
     st = ar.start_of(sc, DRIFTING)
     grids = ar.relax_grids(sc, driving(sc), st, p)
     CartesianRate(sc, driving(sc), grids, TINY)(0.0, np.exp(ar.initial_y(grids, st)))  # compiled
