@@ -1,18 +1,19 @@
-"""``kinetic relax``: relaxation in time of a homogeneous scene from its ``[initial]`` state."""
+"""``kinetic relax``: relaxation in time of a homogeneous scene from its ``[initial]`` state
+(radial grids; an anisotropic scene in d = 2 on Cartesian grids, kinetic.methods.relax_run)."""
 from __future__ import annotations
-
 
 from .common import (EXIT_NOT_CONVERGED, EXIT_OK, UserError, check_output, progress_enabled,
                      write_result)
 
-__all__ = ["add_arguments", "main", "series_line"]
+__all__ = ["add_arguments", "axis_line", "main", "series_line"]
 
 
 def add_arguments(p) -> None:
     p.add_argument("--time", "-t", type=float, required=True,
                    help="end of the run, reduced time units (> 0)")
     p.add_argument("--preset", default=None, help="accuracy preset of the relaxation "
-                   "(default: the scene's [grid] preset, else standard)")
+                   "(default: the scene's [grid] preset, else standard; anisotropic scenes: "
+                   "the Cartesian presets that work, default quick)")
     p.add_argument("--outputs", type=int, default=None,
                    help="number of equally spaced output times (default 101)")
     p.add_argument("--no-error-bars", action="store_true",
@@ -33,6 +34,12 @@ def main(args) -> int:
     if args.outputs is not None and not 2 <= args.outputs <= 100_000:
         raise UserError(f"--outputs = {args.outputs}: allowed range 2 to 100000")
     scene = scene_from_args(args)
+    if scene.anisotropic:                 # the preset checked before any work
+        from ..methods.relax_run import anisotropic_preset
+        try:
+            anisotropic_preset(scene, args.preset)
+        except SolverError as exc:
+            raise UserError(str(exc)) from None
     times = None
     if args.outputs is not None:
         import numpy as np
@@ -45,7 +52,7 @@ def main(args) -> int:
         raise UserError(str(exc)) from None
     from ..report import summary
     print(summary(ds))
-    line = series_line(ds)
+    line = series_line(ds) or axis_line(ds)
     if line:
         print(line)
     status = int(ds["status"])
@@ -67,3 +74,13 @@ def series_line(ds) -> str:
     last = ", ".join(f"{x:.6g} ± {y:.1g}" for x, y in zip(T[-1], e[-1]))
     return (f"T_i(t = {float(ds.t[-1]):g}) = {last}; largest relative error bar of T_i(t) "
             f"{rel[k].max():.1e} at t = {float(ds.t[k]):g}")
+
+
+def axis_line(ds) -> str:
+    """T_i,k at the last output time of an anisotropic (Cartesian) relaxation; empty for
+    others."""
+    if "temperature_axis_t" not in ds or ds.sizes.get("t", 0) == 0:
+        return ""
+    Tk = ds["temperature_axis_t"].values[-1]
+    parts = ", ".join(f"({x:.6g}, {y:.6g})" for x, y in Tk)
+    return f"T_i,k (x, y) at t = {float(ds.t[-1]):g}: {parts}; no error bars (Cartesian grids)"
