@@ -29,18 +29,20 @@
 #    Green-Kubo integral of the DSMC velocity autocorrelation (`dsmc_check.diffusion`) and the
 #    mobility of a *tagged* particle (each species split into halves pulled by $\pm F$: the gas is
 #    not dragged along). $E = 1$ in the elastic gas.
-# 4. **Isotropisation of an anisotropic start** (needs `kinetic.anisotropic_relax`).
+# 4. **Isotropisation of an anisotropic start** (`kinetic.anisotropic_relax`).
 #
 # **Small mode** (CI) uses the `draft` grid preset for the two-species solves and `quick` for
 # the four-species ones of section 3, few particles and short runs; **full mode** `draft`
-# throughout and the run lengths of tests/benchmarks/einstein_ratio.py.
+# throughout and the run lengths of tests/benchmarks/einstein_ratio.py. The relaxation of
+# section 4 runs on the relaxation's `quick` preset in both modes (see there).
 
 # %% tags=["parameters"]
 import os
 
 SIZE = os.environ.get("KINETIC_NOTEBOOK_SIZE", "small")   # "small" (CI) or "full"
 FULL = SIZE == "full"
-PRESET = "draft"                               # two species (sections 1, 2, 4)
+PRESET = "draft"                               # two species (sections 1, 2)
+RELAX_PRESET = "quick"                         # the relaxation of section 4 (see there)
 HALVES_PRESET = "draft" if FULL else "quick"   # four species (section 3)
 PARTICLES = 20_000 if FULL else 2_000
 TIME = 300.0 if FULL else 200.0
@@ -214,7 +216,14 @@ fig.savefig(FIG_DIR / "09_anisotropic.png", dpi=110)
 # $T_x = 1.6\,T_i$, $T_y = 0.6\,T_i$ ($T_i$ the steady temperatures) in the isotropic bath of
 # `paper_default`; the collisions isotropise within a few collision times while the
 # temperatures relax to their steady values.
-# This section runs only where that module is installed.
+#
+# Grid: the relaxation's `quick` preset in both modes (16 x 16 nodes per species, 6.5 thermal
+# speeds, the quick quadrature; about 20 s CPU to $t = 3$), not `PRESET`: the finer presets
+# were measured on this start over shorter runs only, at 5-10 times the cost
+# (`draft-direct` 100 s CPU to $t = 1$, `draft` 50 s to $t = 0.3$). The run needs the relaxation's low cap of the extrapolated $\ln f$ beyond
+# the grid (`anisotropic_relax.RelaxGrid`; with the steady solver's cap the steps collapse at
+# $t = 0$ as the far tail fills). That cap changes the discrete equation beyond the grid's
+# edges, so the end at $t = 3$ is not exactly the steady solver's state on these grids.
 
 # %%
 try:
@@ -226,13 +235,11 @@ if arx is not None:
     t_ss = g_f.temperature.values                 # the steady temperatures (force is small)
     start = BASE.with_fields({"initial.axis_temperatures": [[1.6 * t, 0.6 * t] for t in t_ss]})
     times = np.linspace(0.0, 3.0, 31)
-    rel = arx.relax(start, 3.0, output_times=times, preset=PRESET)
-    msg = str(rel.attrs.get("message", ""))
-    if "failed" in msg or rel.t.size < times.size:
-        arx = None
-        print(f"NOT RUN: the anisotropic relaxation did not reach t = 3 ({msg}); this section "
-              "needs kinetic.anisotropic_relax to integrate this start")
-if arx is not None:
+    t_relax = time.process_time()
+    rel = arx.relax(start, 3.0, output_times=times, preset=RELAX_PRESET)
+    print(f"relaxation ({RELAX_PRESET}): {rel.attrs['message']}, "
+          f"{time.process_time() - t_relax:.0f} s CPU")
+    assert int(rel.status) == 0 and rel.t.size == times.size, rel.attrs["message"]
     Tax = rel.temperature_axis_t.values          # (t, species, axis)
     aniso_t = np.abs(Tax[..., 0] - Tax[..., 1])
     print("T_x - T_y at t = 0, 0.5, 3:", np.round(aniso_t[[0, 5, -1]], 4).tolist())
