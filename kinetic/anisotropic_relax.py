@@ -119,13 +119,15 @@ class RelaxGrid(CartesianGrid):
     f to 1.4e10 f between stages, a Runge-Kutta stage (negative coefficients) is negative, and
     the steps collapse at t = 0. With the low cap the same run reaches t = 1 in 36 steps.
     The low cap changes the discrete equation (Maxwellians are no longer exact beyond the
-    edges), and it is stiffer near steady: from T_k = (0.2, 0.1), (0.4, 0.2) at N = 16 to
-    t = 30, 725 steps, 10698 operator calls, 289 s CPU, against 63 steps with the grid's own
-    cap. ``CartesianRelaxPreset.low_cap`` (collision times, default throughout) switches to
-    the grid's own cap; measured, switching after 3 collision times from T_x = 1.6 T_i, T_y
-    = 0.6 T_i collapses the steps at the switch; after 1 collision time from T_k = (0.2, 0.1),
-    (0.4, 0.2) the run goes on (56 steps to t = 30) but ends 1.2e-4 in T_i,k off the steady
-    solution of the grids' own cap, whereas with that cap throughout it ends within 5e-10."""
+    edges; its steady state, from T_k = (0.2, 0.1), (0.4, 0.2) at N = 16 to t = 30: 1.2e-4 in
+    T_i,k, 2.2e-4 in a2 and 1.9 % in f at nodes above e^-20 f_max off the steady solution of
+    the grids' own cap) and is stiffer near steady (that run: 24 steps to t = 10, 700 to
+    t = 30, 10301 operator calls, 281 s CPU, against 63 steps to t = 30 with the grids' own
+    cap). ``CartesianRelaxPreset.low_cap`` (collision times, default throughout) switches to
+    the grids' own cap: after 1 collision time (t = 0.32) the same run takes 60 steps to
+    t = 30 (26 s) and ends within 4.6e-10 in T_i,k of that steady solution; but the switch
+    is fragile: the steps collapse at the switch after 0.3 collision times from the same start
+    at N = 12 and after 3 collision times from T_x = 1.6 T_i, T_y = 0.6 T_i at N = 16."""
 
     low_cap = True
 

@@ -6,6 +6,7 @@ scene checks, the positivity of the rate's states; on tiny grids the mass and mo
 runs from anisotropic starts (tests/test_cartesian_relax_short.py); slow: the isotropisation of
 an anisotropic start to the steady solution of the same grids.
 """
+import json
 from dataclasses import replace
 
 import numpy as np
@@ -161,6 +162,31 @@ def test_low_cap_integrates_the_start_that_collapses_without_it():
     assert np.all(gap[-1] < 0.5 * gap[0]) and np.all(np.diff(gap, axis=0) < 0)  # 0.03, 0.28
     assert np.max(np.abs(ds["mass_residual_t"].values)) < 1e-14
     assert np.max(np.abs(ds["momentum_t"].values)) < 1e-13
+
+
+@pytest.mark.slow
+def test_low_cap_switch_ends_on_the_steady_solution():
+    """low_cap = 1 collision time from T_k = (0.2, 0.1), (0.4, 0.2) at N = 16: a step lands on
+    the switch, then the grids' own cap; the end at t = 30 is the steady solution of the same
+    grids (measured 60 steps, 26 s CPU, T_i,k within 4.6e-10; with the low cap throughout
+    1.2e-4 off). The switch is fragile: after 0.3 collision times at N = 12 the steps
+    collapse at the switch."""
+    sc = scene()
+    drv = an.driving(sc)
+    p = replace(ar.PRESETS["quick"], points=16, resolution=TINY, low_cap=1.0)
+    ini = Initial(axis_temperatures=((0.2, 0.1), (0.4, 0.2)))
+    ds = ar.relax(sc, 30.0, output_times=[0.0, 10.0, 30.0], preset=p, initial=ini)
+    assert int(ds["status"]) == 0, ds.attrs["message"]
+    stats = json.loads(ds.attrs["relax_stats"])
+    assert stats["low_cap_until"] == pytest.approx(stats["collision_time"], rel=1e-12)
+    assert np.array_equal(ds["t"].values, [0.0, 10.0, 30.0])
+    grids = ar.relax_grids(sc, drv, ar.start_of(sc, ini), p)
+    th = np.array([[m * s * s / 2 for s in g.thermal_speed] for g, m in zip(grids, sc.masses)])
+    dr = np.array([g.centre for g in grids])
+    sol = an.solve_on(sc, drv, th, dr, 16, 6.5, TINY, an.maxwellian_start(sc, th, dr), 1e-10)
+    assert sol.result.converged
+    want = np.array([m["temperature_axis"] for m in sol.moments])
+    assert np.max(np.abs(ds["temperature_axis_t"].values[-1] - want)) < 1e-7
 
 
 def test_rate_is_nan_for_states_that_are_not_positive():

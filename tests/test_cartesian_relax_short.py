@@ -83,3 +83,4 @@ def test_collapsing_steps_fail_fast():
     assert int(ds["status"]) == STATUS_FAILED
     assert "3 rejected trial steps in a row" in ds.attrs["message"], ds.attrs["message"]
     assert json.loads(ds.attrs["relax_stats"])["cpu_time"] < 20.0
+
