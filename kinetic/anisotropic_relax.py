@@ -127,7 +127,9 @@ class RelaxGrid(CartesianGrid):
     the grids' own cap: after 1 collision time (t = 0.32) the same run takes 60 steps to
     t = 30 (26 s) and ends within 4.6e-10 in T_i,k of that steady solution; but the switch
     is fragile: the steps collapse at the switch after 0.3 collision times from the same start
-    at N = 12 and after 3 collision times from T_x = 1.6 T_i, T_y = 0.6 T_i at N = 16."""
+    at N = 12 and after 3, 10 and 30 collision times from T_x = 1.6 T_i, T_y = 0.6 T_i at
+    N = 16 (the test quadrature; with the low cap that run takes 1026 steps, 419 s to 30
+    collision times, t = 9.4)."""
 
     low_cap = True
 
