@@ -104,8 +104,9 @@ def _grid_applies(scene) -> str | None:
 def _relax_applies(scene) -> str | None:
     if scene.space is not None:
         return "a spatial scene: particles only (dsmc)"
-    if scene.anisotropic:
-        return "anisotropic scene: relaxation runs on the radial grids (isotropic states)"
+    if scene.anisotropic and scene.dimension != 2:
+        return ("anisotropic scene in d = 3: the time relaxation runs on radial grids "
+                "(isotropic states) and on the Cartesian grids of d = 2 only")
     return None
 
 
@@ -125,7 +126,8 @@ register(Method(
     style=dict(ls="-", marker="o", ms=3, label="kinetic grid solver"), applies=_grid_applies))
 register(Method(
     "relax", "kinetic.methods.relax_run:run",
-    "time relaxation of the homogeneous equation on radial grids (implicit BDF)",
+    "time relaxation of the homogeneous equation: radial grids (implicit BDF), anisotropic "
+    "d = 2 scenes on Cartesian grids (explicit Runge-Kutta on f)",
     options=("time", "output_times", "preset", "progress", "steady_tol", "errors"),
     uncertainty=("_error",),
     uncertainty_text="<name>_error of the time series: 3 x the largest later difference to a "
