@@ -120,70 +120,13 @@ def gain_loss_pair(ui, gi, capi, uj, gj, capj, cj, rmax, width, xg, wg, th_c, th
     """
     n = ui.shape[0]
     m = ui.shape[1]
-    ihxi = 1.0 / gi[2]
-    ihyi = 1.0 / gi[3]
-    ihxj = 1.0 / gj[2]
-    ihyj = 1.0 / gj[3]
-    nt = th_c.shape[0]
-    ns = im_c.shape[0]
-    ng = xg.shape[0]
     npan = int(math.ceil(rmax / width - 1e-9))
     for a in prange(n):
         ed = np.empty(npan + 2)
         for b in range(m):
-            vx = gi[0] + a * gi[2]
-            vy = gi[1] + b * gi[3]
-            dx = vx - cj[0]
-            dy = vy - cj[1]
-            rv = math.sqrt(dx * dx + dy * dy)
-            if rv > 0.0:
-                ex = dx / rv
-                ey = dy / rv
-            else:
-                ex = 1.0
-                ey = 0.0
-            ne = panel_edges(rv, width, rmax, npan, ed)   # broken at rv
-            accG = 0.0
-            accN = 0.0
-            accMx = 0.0
-            accMy = 0.0
-            for p in range(ne - 1):
-                lo = ed[p]
-                hi = ed[p + 1]
-                half = 0.5 * (hi - lo)
-                for q in range(ng):
-                    rho = lo + half * (xg[q] + 1.0)
-                    wr = half * wg[q] * rho
-                    for t in range(nt):
-                        cx = ex * th_c[t] - ey * th_s[t]
-                        cy = ey * th_c[t] + ex * th_s[t]
-                        wx = cj[0] + rho * cx
-                        wy = cj[1] + rho * cy
-                        gx = vx - wx
-                        gy = vy - wy
-                        gn = math.sqrt(gx * gx + gy * gy)
-                        if gn == 0.0:
-                            continue
-                        base = wr * th_w[t] * gn
-                        fw = math.exp(_interp2(uj, gj[0], gj[1], ihxj, ihyj, capj, wx, wy))
-                        accN += base * fw
-                        accMx += base * fw * gx
-                        accMy += base * fw * gy
-                        hx = gx / gn
-                        hy = gy / gn
-                        accs = 0.0
-                        for s in range(ns):
-                            sx = im_c[s] * hx - im_s[s] * hy
-                            sy = im_s[s] * hx + im_c[s] * hy
-                            gs = gn * im_c[s]
-                            kv = ki * gs
-                            kw = kj * gs
-                            li = _interp2(ui, gi[0], gi[1], ihxi, ihyi, capi,
-                                          vx - kv * sx, vy - kv * sy)
-                            lj = _interp2(uj, gj[0], gj[1], ihxj, ihyj, capj,
-                                          wx + kw * sx, wy + kw * sy)
-                            accs += im_w[s] * math.exp(li + lj)
-                        accG += base * accs
+            accG, accN, accMx, accMy = _node_gain_loss(
+                gi[0] + a * gi[2], gi[1] + b * gi[3], ui, gi, capi, uj, gj, capj, cj, rmax,
+                width, xg, wg, th_c, th_s, th_w, im_c, im_s, im_w, ki, kj, ed, npan)
             G[a, b] += coef * accG
             nu[a, b] += sig * b1 * accN
             mom[a, b, 0] += accMx
