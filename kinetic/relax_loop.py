@@ -26,7 +26,8 @@ from .dataset import STATUS_FAILED, STATUS_NOT_CONVERGED, STATUS_OK
 from .relax_bdf import RelaxBDF
 from .relax_rate import KineticRate
 from .relax_start import start_state
-from .relax_state import _atol, _initial_y, _record, _regrid, _regrid_reason, move_state
+from .relax_state import (_atol, _initial_y, _record, _regrid, _regrid_reason, move_state,
+                          sized_grids)
 from .relax_tail import linear_tail
 from .relax_vars import MixedRate, filling_nodes
 
@@ -94,7 +95,7 @@ def _tail_on_steady_grids(scene, rate, y, t, tail, theta, c_max, p):
     the fine preset: 5e-5 to 3.5e-4 in T_i between paths of 8 and 7 regrids). The new grids'
     tail starts from the current state interpolated onto them; where it is not accepted the
     old one is kept."""
-    grids, th, cm, _ = _regrid(scene, rate, tail.y_star, p)
+    grids, th, cm = sized_grids(scene, rate, tail.y_star, p)
     change = max(np.max(np.abs(th / theta - 1)), np.max(np.abs(cm / c_max - 1)))
     if change <= RESIZE_TOL:
         return tail, rate, y, 0, None

@@ -82,6 +82,13 @@ def _regrid_reason(scene, rate, y, theta, c_max, p):
 
 def _regrid(scene, rate, y, p):
     """New grids scaled to the current temperatures and tails; the state moved onto them."""
+    grids, theta, c_max = sized_grids(scene, rate, y, p)
+    return grids, theta, c_max, move_state(rate, grids, y)
+
+
+def sized_grids(scene, rate, y, p):
+    """(grids, theta, c_max): grids scaled to the temperatures of the state y and sized to its
+    tails."""
     u = rate.normalised(y)
     theta = np.array([dg.moments(g, ui, m).temperature
                       for g, ui, m in zip(rate.grids, u, scene.masses)])
@@ -92,8 +99,7 @@ def _regrid(scene, rate, y, p):
     # tails still filling was tried: a quick two-species start then regridded 1648 times in a
     # row at t = 0.28)
     c_max = np.clip(1.05 * np.asarray(reach, float), p.c_min, 40.0)
-    grids = _grids(scene, theta, c_max, p.points)
-    return grids, theta, c_max, move_state(rate, grids, y)
+    return _grids(scene, theta, c_max, p.points), theta, c_max
 
 
 def move_state(rate, grids, y):
