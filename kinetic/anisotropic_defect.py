@@ -262,7 +262,6 @@ def defect_pipeline(scene, drv, p, theta, drift, start, prog, timer=time.process
         # the accurate quadrature on the central disc of N x N at the start (the solution of
         # stage 3 interpolated): there the defect measured on N x N itself, outside the
         # carried one; the cheap residual at the start is the Richardson solve's first
-        first = True
         dd, R0, aux0, masks = disc_defect(Problem(scene, gn, opn, fpn), accurate,
                                           p.defect_disc, u0n)
         dn = [np.where(m, a, b) for m, a, b in zip(masks, dd, dn)]
@@ -273,7 +272,7 @@ def defect_pipeline(scene, drv, p, theta, drift, start, prog, timer=time.process
         # the accurate quadrature's own defect (against the refined one, carried from Q x Q)
         # in the source too: the result has the refined quadrature to first order
         dn = [a + b for a, b in zip(dn, dq)]
-    if first is not None:
+    if p.defect_disc > 0:
         first = (R0 + cat([x.ravel() for x in dn]), aux0)
     pn = TwoLevelProblem(scene, gn, opn, fpn, source=dn, coarse=coarse,
                          K=None if p.refresh_fine else pc.K)
