@@ -257,14 +257,17 @@ def _preset(preset, overrides=None) -> CartesianRelaxPreset:
 
 
 def relax(scene, t_end, output_times=None, preset="draft", progress=None, initial=None,
-          steady_tol=None, drv: Driving | None = None):
+          steady_tol=None, drv: Driving | None = None, errors=False):
     """Relax the anisotropic ``scene`` to ``t_end``; returns the dataset (module docstring).
 
     ``preset``: a name of :data:`PRESETS` or a CartesianRelaxPreset. ``progress``:
     callable(t, t_end, temperatures) after every step. ``steady_tol``: stop once
     max_i |df_i/dt| / (nu_i f_i) < steady_tol. ``drv``: the bath and forces (default
     ``anisotropic.driving(scene)``; a Driving with zero friction and diffusion gives collisions
-    alone, for short runs: the gas then cools off the fixed grid)."""
+    alone, for short runs: the gas then cools off the fixed grid). ``errors``: the ``*_error``
+    variables of the time series from a companion relaxation on coarser grids
+    (kinetic.anisotropic_relax_error; off by default here, on in ``kinetic relax`` and
+    ``kinetic.solve(..., method="relax")``)."""
     from threadpoolctl import threadpool_limits
 
     from .anisotropic_relax_loop import integrate
@@ -282,5 +285,16 @@ def relax(scene, t_end, output_times=None, preset="draft", progress=None, initia
     start = start_of(scene, initial)
     grids = relax_grids(scene, drv, start, p)
     with threadpool_limits(limits=1, user_api="blas"):
-        return integrate(scene, drv, grids, initial_y(grids, start), float(t_end), out, p,
-                         preset, progress, steady_tol, t0)
+        ds = integrate(scene, drv, grids, initial_y(grids, start), float(t_end), out, p,
+                       preset, progress, steady_tol, t0)
+    if errors:
+        from .anisotropic_relax_error import add_errors
+        def fits(cp):
+            try:
+                relax_grids(scene, drv, start, cp)
+            except ValueError:
+                return False
+            return True
+        add_errors(ds, scene, p, initial, lambda sc, t1, times, cp, ini: relax(
+            sc, t1, output_times=times, preset=cp, initial=ini, drv=drv), fits)
+    return ds

@@ -39,7 +39,8 @@ from .dataset import STATUS_OK, set_var
 from .grid.presets import MIN_POINTS
 from .grid.presets import PRESETS as STEADY_PRESETS
 
-__all__ = ["SAFETY", "SERIES", "add_errors", "companion_preset", "series_errors"]
+__all__ = ["SAFETY", "SERIES", "add_errors", "companion_errors", "companion_preset",
+           "series_errors"]
 
 #: factor on the companion's difference (measured, module docstring)
 SAFETY = 3.0
@@ -76,12 +77,14 @@ def _scale(x, kind, floor):
     return np.maximum(s, max(floor, 1e-300))
 
 
-def series_errors(t, main, comp, atol, safety=SAFETY):
+def series_errors(t, main, comp, atol, safety=SAFETY, series=None):
     """The error bars (module docstring) of the series in ``main`` (name -> array, time
-    first) from the companion's ``comp`` at the same times ``t``: name -> array."""
+    first) from the companion's ``comp`` at the same times ``t``: name -> array.  ``series``:
+    name -> scale kind as :data:`SERIES` (default), e.g. the Cartesian relaxation's
+    (kinetic.anisotropic_relax_error)."""
     t = np.asarray(t, float)
     out = {}
-    for name, kind in SERIES.items():
+    for name, kind in (SERIES if series is None else series).items():
         if name not in main or name not in comp:
             continue
         x, xc = np.asarray(main[name], float), np.asarray(comp[name], float)
@@ -96,8 +99,8 @@ def series_errors(t, main, comp, atol, safety=SAFETY):
     return out
 
 
-def _nan_errors(ds, why):
-    for name in SERIES:
+def _nan_errors(ds, why, series=SERIES):
+    for name in series:
         if name in ds:
             _set_error(ds, name, np.full(ds[name].shape, np.nan), why)
 
@@ -124,30 +127,48 @@ def add_errors(ds, scene, p, preset_name, initial, integrate):
     start to the last output time of ``ds`` and add the ``*_error`` variables to ``ds``
     (NaN, with the reason, when there is no companion or a run did not finish)."""
     cp = companion_preset(p, preset_name)
+    return companion_errors(ds, cp, p.points, lambda t: integrate(
+        scene, float(t[-1]), t, cp, "companion", None, initial, None))
+
+
+def companion_errors(ds, cp, points, run, series=SERIES, source="kinetic.relax_error",
+                     settings=None, why_none=None):
+    """The ``*_error`` variables of ``series`` (name -> scale kind, :data:`SERIES`) in ``ds``
+    from the companion preset ``cp`` (None: no coarser grid than ``points``), run by
+    ``run(t)`` (the companion's dataset at the output times ``t``); ``source`` names the
+    module in the variables' comment, ``settings(cp, comp, cpu)``: more entries of the
+    attribute ``error_companion``, ``why_none`` the reason where ``cp`` is None.  Shared by the
+    radial relaxation (:func:`add_errors`) and the Cartesian one
+    (kinetic.anisotropic_relax_error)."""
     if cp is None:
-        _nan_errors(ds, f"not estimated: no coarser grid than {p.points} points")
+        _nan_errors(ds, why_none or f"not estimated: no coarser grid than {points} points",
+                    series)
         return ds
     if int(ds["status"]) != STATUS_OK:
-        _nan_errors(ds, "not estimated: the relaxation did not finish")
+        _nan_errors(ds, "not estimated: the relaxation did not finish", series)
         return ds
     t = ds["t"].values
     t0, c0 = time.perf_counter(), time.process_time()
-    comp = integrate(scene, float(t[-1]), t, cp, "companion", None, initial, None)
+    comp = run(t)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     stats = json.loads(comp.attrs["relax_stats"])
     info = {"points": cp.points, "resolution": str(cp.resolution), "atol": cp.atol,
             "status": int(comp["status"]), "steps": stats["steps"],
-            "evals": stats["evals"] + stats["diag_evals"], "wall_time": wall, "cpu_time": cpu}
+            "evals": stats["evals"] + stats.get("diag_evals", 0), "wall_time": wall,
+            "cpu_time": cpu}
+    if settings is not None:
+        info.update(settings(cp, comp, cpu))
     ds.attrs["error_companion"] = json.dumps(info)
     ds["wall_time"] = ds["wall_time"].copy(data=float(ds["wall_time"]) + wall)
     if int(comp["status"]) != STATUS_OK:
-        _nan_errors(ds, f"not estimated: the companion run failed ({comp.attrs['message']})")
+        _nan_errors(ds, f"not estimated: the companion run failed ({comp.attrs['message']})",
+                    series)
         return ds
     tc = comp["t"].values
-    main = {n: ds[n].values for n in SERIES if n in ds}
-    other = {n: _on_times(t, tc, comp[n].values) for n in SERIES if n in comp}
+    main = {n: ds[n].values for n in series if n in ds}
+    other = {n: _on_times(t, tc, comp[n].values) for n in series if n in comp}
     how = (f"{SAFETY:g} x the largest later difference from a relaxation on {cp.points} points "
-           f"(attribute error_companion) plus the tolerance {cp.atol:g} (kinetic.relax_error)")
-    for name, err in series_errors(t, main, other, cp.atol).items():
+           f"(attribute error_companion) plus the tolerance {cp.atol:g} ({source})")
+    for name, err in series_errors(t, main, other, cp.atol, series=series).items():
         _set_error(ds, name, err, how)
     return ds

@@ -18,7 +18,8 @@ def add_arguments(p) -> None:
                    help="number of equally spaced output times (default 101)")
     p.add_argument("--no-error-bars", action="store_true",
                    help="skip the companion relaxation on a coarser grid that gives the time "
-                        "series their error bars (about 0.3-0.4 of the run's cost)")
+                        "series their error bars (about 0.3-0.4 of the run's cost; Cartesian "
+                        "grids: about 0.6)")
     p.add_argument("--overwrite", action="store_true",
                    help="write a result with status 1 over an existing output file")
 
@@ -52,9 +53,9 @@ def main(args) -> int:
         raise UserError(str(exc)) from None
     from ..report import summary
     print(summary(ds))
-    line = series_line(ds) or axis_line(ds)
-    if line:
-        print(line)
+    for line in (series_line(ds), axis_line(ds)):
+        if line:
+            print(line)
     status = int(ds["status"])
     write_result(ds, out, args.overwrite)
     return EXIT_OK if status == 0 else EXIT_NOT_CONVERGED
@@ -77,10 +78,18 @@ def series_line(ds) -> str:
 
 
 def axis_line(ds) -> str:
-    """T_i,k at the last output time of an anisotropic (Cartesian) relaxation; empty for
-    others."""
+    """T_i,k at the last output time of an anisotropic (Cartesian) relaxation, with their error
+    bars where estimated (kinetic.anisotropic_relax_error); empty for others."""
     if "temperature_axis_t" not in ds or ds.sizes.get("t", 0) == 0:
         return ""
+    import numpy as np
     Tk = ds["temperature_axis_t"].values[-1]
-    parts = ", ".join(f"({x:.6g}, {y:.6g})" for x, y in Tk)
-    return f"T_i,k (x, y) at t = {float(ds.t[-1]):g}: {parts}; no error bars (Cartesian grids)"
+    head = f"T_i,k (x, y) at t = {float(ds.t[-1]):g}: "
+    err = ds.get("temperature_axis_t_error")
+    if err is not None and np.all(np.isfinite(err.values[-1])):
+        e = err.values[-1]
+        return head + ", ".join(f"({x:.6g} ± {ex:.1g}, {y:.6g} ± {ey:.1g})"
+                                for (x, y), (ex, ey) in zip(Tk, e))
+    why = ("skipped (--no-error-bars)" if err is None
+           else err.attrs.get("comment", "not estimated"))
+    return head + ", ".join(f"({x:.6g}, {y:.6g})" for x, y in Tk) + f"; no error bars ({why})"

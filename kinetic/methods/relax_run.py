@@ -2,7 +2,8 @@
 radial grids from the scene's ``[initial]`` state (:func:`kinetic.relaxation.relax`), or, for
 an anisotropic scene in d = 2 (per-axis bath temperatures, a force, an anisotropic or drifting
 start), on Cartesian grids (:func:`kinetic.anisotropic_relax.relax`, presets
-:data:`kinetic.anisotropic_relax.WORKING_PRESETS` only; no error bars there)."""
+:data:`kinetic.anisotropic_relax.WORKING_PRESETS` only; error bars from
+:mod:`kinetic.anisotropic_relax_error`)."""
 from __future__ import annotations
 
 __all__ = ["anisotropic_preset", "run"]
@@ -32,8 +33,8 @@ def run(scene, time=None, output_times=None, preset=None, progress=None, steady_
         errors=True):
     """Relax ``scene`` to ``time`` (reduced units; required).  progress: None/False (none),
     True (a line on stderr) or callable(t, t_end, temperatures); errors: the time series' error
-    bars from a coarser companion relaxation (:mod:`kinetic.relax_error`; False skips it;
-    radial grids only)."""
+    bars from a coarser companion relaxation (:mod:`kinetic.relax_error`, on Cartesian grids
+    :mod:`kinetic.anisotropic_relax_error`; False skips it)."""
     from ..errors import SolverError
     if time is None:
         raise SolverError("method 'relax' needs time = the end of the run (reduced units)")
@@ -46,7 +47,8 @@ def run(scene, time=None, output_times=None, preset=None, progress=None, steady_
         from ..anisotropic_relax import relax as cartesian_relax
         name = anisotropic_preset(scene, preset)
         return cartesian_relax(scene, float(time), output_times=output_times, preset=name,
-                               progress=progress, steady_tol=steady_tol)
+                               progress=progress, steady_tol=steady_tol,
+                               errors=bool(errors))
     preset = preset or (scene.grid or {}).get("preset", "standard")
     return relax(scene, float(time), output_times=output_times, preset=preset,
                  progress=progress, steady_tol=steady_tol, errors=bool(errors))
