@@ -1,11 +1,12 @@
 """Benchmark: do the relaxation's error bars (kinetic.relax_error) cover its error?
 
-    python tests/benchmarks/relax_error.py [--scenes=paper_default,elastic,haff]
+    python tests/benchmarks/relax_error.py [--scenes=paper_default,elastic,haff,spheres_3d,three_species]
                                            [--presets=quick,draft,standard] [--reference=fine]
 
 Scenes: paper_default and elastic_mass10 from T_i = (3, 0.2) to t = 30 (output every 0.25 to
 t = 10, then every 1), and Haff's cooling of one species (d = 2, alpha = 0.8, undriven) from
-T_b to t = 10 (every 0.25).  For each preset the relaxation with its bars, against the
+T_b to t = 10 (every 0.25); on request also spheres_3d (d = 3) from T_i = (3, 0.2) and
+three_species from T_i = (3, 0.2, 1) to t = 30.  For each preset the relaxation with its bars, against the
 reference preset's (default fine, without bars; also against standard for coarser presets):
 bar / |X - X_ref| per series, smallest and median over every output time and species, and the
 cost: CPU seconds of the relaxation and of its companion (time.process_time; the BLAS runs
@@ -35,7 +36,9 @@ def haff():
 
 SCENES = {"paper_default": (lambda: load_scene("paper_default"), [3.0, 0.2], TIMES),
           "elastic": (lambda: load_scene("elastic_mass10"), [3.0, 0.2], TIMES),
-          "haff": (haff, None, np.linspace(0, 10, 41))}
+          "haff": (haff, None, np.linspace(0, 10, 41)),
+          "spheres_3d": (lambda: load_scene("spheres_3d"), [3.0, 0.2], TIMES),
+          "three_species": (lambda: load_scene("three_species"), [3.0, 0.2, 1.0], TIMES)}
 
 
 def run(scene, initial, times, preset, errors):
@@ -56,7 +59,7 @@ def ratios(ds, ref):
 
 def main(argv):
     opts = dict(a[2:].split("=", 1) for a in argv if a.startswith("--") and "=" in a)
-    scenes = opts.get("scenes", ",".join(SCENES)).split(",")
+    scenes = opts.get("scenes", "paper_default,elastic,haff").split(",")
     presets = opts.get("presets", "quick,draft,standard").split(",")
     ref_name = opts.get("reference", "fine")
     relax(haff(), 0.5, preset="quick")                     # compile
