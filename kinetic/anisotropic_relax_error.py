@@ -9,11 +9,19 @@ the drifts u_i,k(t), a2(t), a3(t) (absolute, s = 1); atol the companion's absolu
 (relative to the bulk, kinetic.anisotropic_relax_loop).  The momentum is not among them: the
 gauge puts its total on the exact friction law in both runs.
 
+The bar of T_1/T_2 is at least the bars of T_1 and T_2 propagated (:func:`ratio_bound`): the
+grid moves both temperatures the same way, so the ratio's companion difference cancels
+(paper_default from T_i,k = (0.2, 0.1), (0.4, 0.2), quick: 2.9e-3 off the companion, 4.0e-3 off
+28 points; without the propagation the smallest bar / |error| was 0.04).
+
 The companion (:func:`companion_preset`): the main run's settings (quadrature, width,
-integrator, tolerances, low cap) on ``points`` 3/4 of the main run's (quick: 16 -> 12), at
-least :data:`MIN_POINTS`; none below that (the bars are then NaN with the reason).  It does
-not change the quadrature, so the bars measure the grid's error only; at quick the grid's
-error dominates (tests/benchmarks/cartesian_relax_error.py).
+integrator, tolerances, low cap) on 3/4 of its points (quick: 16 -> 12), at least
+:data:`MIN_POINTS`, more where its grids do not hold the start and the end
+(kinetic.anisotropic_relax.relax_grids); none when no coarser grid does (the bars are then NaN
+with the reason).  It shares the quadrature and the low cap, so the bars hold the grid's error
+only.  Measured (tests/benchmarks/cartesian_relax_error.py, against 28 points to t = 3): the
+smallest bar / |error| 2.7 (T_i,k), 6.7 (drifts of a drifting start), 9.2 (T_i), 22 (T_1/T_2),
+48 (a3), 110 (a2); the companion costs 0.4-0.65 of the relaxation (CPU, one thread).
 """
 from __future__ import annotations
 
@@ -47,7 +55,7 @@ def companion_preset(p, fits=None):
 
 def ratio_bound(ds):
     """The bar of T_1/T_2 at least the bars of T_1 and T_2 propagated,
-    r (e_1 / T_1 + e_2 / T_2) (module docstring); in place."""
+    r (e_1 / T_1 + e_2 / T_2) (module docstring); in place, where the bars are finite."""
     if not {"temperature_ratio_t_error", "temperature_t_error"} <= set(ds.data_vars):
         return
     T, eT = ds["temperature_t"].values, ds["temperature_t_error"].values

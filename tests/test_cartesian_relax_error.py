@@ -148,3 +148,24 @@ def test_companion_takes_the_fewest_points_that_hold_the_start():
     assert "no grid of 12 points holds the start and the end" in (
         ds.temperature_axis_t_error.attrs["comment"])
     assert np.all(np.isnan(ds.temperature_axis_t_error.values))
+
+
+@pytest.mark.slow
+def test_quick_bars_cover_the_error_against_a_finer_relaxation():
+    """The README example's start to t = 1: quick (16 points) with its bars against 28 points
+    at quick's quadrature and rtol 1e-6; every bar at least the error (measured to t = 3 in
+    tests/benchmarks/cartesian_relax_error.py)."""
+    sc = load_scene("paper_default").with_field("initial.axis_temperatures",
+                                                [[0.2, 0.1], [0.4, 0.2]])
+    times = np.linspace(0.0, 1.0, 11)
+    ds = ar.relax(sc, 1.0, output_times=times, preset="quick", errors=True)
+    ref = ar.relax(sc, 1.0, output_times=times, preset=replace(
+        ar.PRESETS["quick"], points=28, rtol=1e-6, atol=1e-8))
+    assert int(ds.status) == 0 and int(ref.status) == 0
+    assert json.loads(ds.attrs["error_companion"])["points"] == 12
+    for name in SERIES:
+        err = np.abs(ds[name].values - ref[name].values)
+        bar = ds[f"{name}_error"].values
+        assert np.all(bar >= err), (name, float(np.min(bar / np.maximum(err, 1e-300))))
+    # not trivially: the temperatures' error is well above the tolerance
+    assert np.max(np.abs(ds.temperature_axis_t.values - ref.temperature_axis_t.values)) > 1e-4

@@ -19,7 +19,7 @@ def add_arguments(p) -> None:
     p.add_argument("--no-error-bars", action="store_true",
                    help="skip the companion relaxation on a coarser grid that gives the time "
                         "series their error bars (about 0.3-0.4 of the run's cost; Cartesian "
-                        "grids: about 0.6)")
+                        "grids: about 0.4-0.65)")
     p.add_argument("--overwrite", action="store_true",
                    help="write a result with status 1 over an existing output file")
 
