@@ -30,7 +30,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from .relax_error import companion_errors
+from .relax_error import companion_errors, ratio_bound
 
 __all__ = ["MIN_POINTS", "SERIES", "add_errors", "companion_preset", "ratio_bound"]
 
@@ -51,19 +51,6 @@ def companion_preset(p, fits=None):
         if fits is None or fits(cp):
             return cp
     return None
-
-
-def ratio_bound(ds):
-    """The bar of T_1/T_2 at least the bars of T_1 and T_2 propagated,
-    r (e_1 / T_1 + e_2 / T_2) (module docstring); in place, where the bars are finite."""
-    if not {"temperature_ratio_t_error", "temperature_t_error"} <= set(ds.data_vars):
-        return
-    T, eT = ds["temperature_t"].values, ds["temperature_t_error"].values
-    r, er = ds["temperature_ratio_t"].values, ds["temperature_ratio_t_error"]
-    prop = np.abs(r) * (eT[:, 0] / np.abs(T[:, 0]) + eT[:, 1] / np.abs(T[:, 1]))
-    if np.all(np.isfinite(er.values)):
-        er.values = np.maximum(er.values, prop)
-        er.attrs["comment"] += "; at least the bars of T_1 and T_2 propagated"
 
 
 def _why_none(points):

@@ -25,7 +25,26 @@ draft -> quick is no check: on paper_default quick is as close to fine as draft 
 points (at least kinetic.grid.presets.MIN_POINTS), its quadrature; none when it has no more.
 
 SAFETY = 3 (tests/benchmarks/relax_error.py): with it the smallest bar / |error| over every
-output time and variable is 1.2 (quick against fine, paper_default, a3), with 2 it is 0.8.
+output time and variable is 1.2 (quick against fine, paper_default, a3), with 2 it is 0.8;
+three_species (quick, draft against standard): 2.5.
+
+d = 3 needs more (``python tests/benchmarks/relax_error.py --scenes=spheres_3d
+--presets=quick,draft --reference=standard``): with 3, spheres_3d from T = (3, 0.2) had a2 at
+0.35-0.38, a3 at 0.54, T_1/T_2 at 0.62-0.68 and zeta_1(0) at 0.15.  In d = 3 the coarse
+presets' grid error is not monotone in the points in the transient (T_1/T_2 at t = 0.5 at
+draft: 2.2e-2 off standard, of which 1.1e-2 the grid's and 1.1e-2 the quadrature's, while the
+16-point companion is 5e-3 off), and the rates at t = 0 carry the quadrature's error alone
+(zeta_1(0) at draft 8 % off standard's). So: SAFETY_3D = 10 in d = 3 (:func:`safety_factor`),
+the bar of T_1/T_2 at least the propagated bars of T_1 and T_2 (:func:`ratio_bound`; in any
+dimension: the grid moves both temperatures the same way and their ratio's companion
+difference cancels), and the rates' bar at t = 0 at least the safety factor times their change
+under the next finer preset's quadrature (:func:`start_rate_bound`, one operator evaluation).
+Measured, smallest bar / |error| (median): spheres_3d against standard, quick 1.27 (a2, t =
+0.25), draft 1.15 (a2, t = 1.25); held out, a 3-D mixture with masses 1 and 4, diameters 1 and
+2 and a restitution matrix [[0.9, 0.8], [0.8, 0.7]], quick 4.7, draft 1.05 (a3, t = 0.25).
+Companions whose quadrature is coarser or finer than the main run's were tried in d = 3 and do
+not cover (draft with a 16-point companion at quick's quadrature: a2 0.39, zeta 0.31; at
+standard's: a2 0.33).
 """
 from __future__ import annotations
 
@@ -42,8 +61,9 @@ from .grid.presets import PRESETS as STEADY_PRESETS
 __all__ = ["SAFETY", "SERIES", "add_errors", "companion_errors", "companion_preset",
            "series_errors"]
 
-#: factor on the companion's difference (measured, module docstring)
+#: factor on the companion's difference (measured, module docstring), d = 2 and d = 3
 SAFETY = 3.0
+SAFETY_3D = 10.0
 
 #: time series with an error bar -> their scale: "self" (|X|), "species" (max_j |X_j| at
 #: each time), None (absolute)
@@ -125,14 +145,73 @@ def _on_times(t, tc, x):
 def add_errors(ds, scene, p, preset_name, initial, integrate):
     """Run the companion of ``p`` (``integrate``: kinetic.relax_loop.integrate) from the same
     start to the last output time of ``ds`` and add the ``*_error`` variables to ``ds``
-    (NaN, with the reason, when there is no companion or a run did not finish)."""
+    (NaN, with the reason, when there is no companion or a run did not finish); the bar of
+    T_1/T_2 at least those of T_1 and T_2 propagated (:func:`ratio_bound`), the rates' bars
+    at t = 0 at least the start's quadrature part (:func:`start_rate_bound`)."""
     cp = companion_preset(p, preset_name)
-    return companion_errors(ds, cp, p.points, lambda t: integrate(
-        scene, float(t[-1]), t, cp, "companion", None, initial, None))
+    companion_errors(ds, cp, p.points, lambda t: integrate(
+        scene, float(t[-1]), t, cp, "companion", None, initial, None),
+        safety=safety_factor(scene))
+    ratio_bound(ds)
+    start_rate_bound(ds, scene, p, preset_name, initial)
+    return ds
+
+
+def safety_factor(scene) -> float:
+    """:data:`SAFETY` in d = 2, :data:`SAFETY_3D` in d = 3 (module docstring)."""
+    return SAFETY if scene.dimension == 2 else SAFETY_3D
+
+
+def ratio_bound(ds):
+    """The bar of T_1/T_2 at least the bars of T_1 and T_2 propagated,
+    r (e_1 / T_1 + e_2 / T_2); in place (where both bars are finite)."""
+    if not {"temperature_ratio_t_error", "temperature_t_error"} <= set(ds.data_vars):
+        return
+    T, eT = ds["temperature_t"].values, ds["temperature_t_error"].values
+    er = ds["temperature_ratio_t_error"]
+    prop = np.abs(ds["temperature_ratio_t"].values) * (eT[:, 0] / np.abs(T[:, 0])
+                                                      + eT[:, 1] / np.abs(T[:, 1]))
+    if np.all(np.isfinite(er.values)) and np.all(np.isfinite(prop)):
+        er.values = np.maximum(er.values, prop)
+        er.attrs["comment"] += "; at least the bars of T_1 and T_2 propagated"
+
+
+#: named preset -> the preset whose quadrature checks its start's rates (start_rate_bound)
+FINER = {"quick": "draft", "draft": "standard", "standard": "fine"}
+
+
+def start_rate_bound(ds, scene, p, preset_name, initial):
+    """The cooling rates' bars at t = 0 at least SAFETY x the change of the start's rates
+    under the next finer preset's quadrature on the same grids (one operator evaluation).
+    The companion keeps the quadrature (or coarsens it) and starts from the same state, so it
+    does not see this part: spheres_3d from T = (3, 0.2) at draft, zeta_1(0) is 8 % off
+    standard's, 0.5 % off the companion's."""
+    name = "cooling_rate_t_error"
+    if (name not in ds or not isinstance(preset_name, str) or preset_name not in FINER
+            or ds["t"].values[0] != 0.0
+            or not np.all(np.isfinite(ds[name].values[0]))):
+        return
+    from .relax_rate import KineticRate
+    from .relax_start import start_state
+    from .relax_state import _initial_y, _record
+    start = start_state(scene, initial, p.tail_depth)
+    comoving = not scene.bath.driven
+    grids, _, _, y = _initial_y(scene, start, p, comoving)
+    zeta = []
+    for res in (p.resolution, STEADY_PRESETS[FINER[preset_name]].resolution):
+        rate = KineticRate(scene, grids, res, comoving)
+        rate.op.cache_bytes = 0             # one evaluation: no gain geometry table
+        zeta.append(_record(scene, rate, y, 0.0).cooling_rate)
+    part = safety_factor(scene) * np.abs(zeta[1] - zeta[0])
+    err = ds[name].values.copy()
+    err[0] = np.maximum(err[0], part)
+    ds[name].values = err
+    ds[name].attrs["comment"] += (f"; at t = 0 at least {safety_factor(scene):g} x the change "
+                                  f"of the start's rates under {FINER[preset_name]}'s quadrature")
 
 
 def companion_errors(ds, cp, points, run, series=SERIES, source="kinetic.relax_error",
-                     settings=None, why_none=None):
+                     settings=None, why_none=None, safety=SAFETY):
     """The ``*_error`` variables of ``series`` (name -> scale kind, :data:`SERIES`) in ``ds``
     from the companion preset ``cp`` (None: no coarser grid than ``points``), run by
     ``run(t)`` (the companion's dataset at the output times ``t``); ``source`` names the
@@ -167,8 +246,8 @@ def companion_errors(ds, cp, points, run, series=SERIES, source="kinetic.relax_e
     tc = comp["t"].values
     main = {n: ds[n].values for n in series if n in ds}
     other = {n: _on_times(t, tc, comp[n].values) for n in series if n in comp}
-    how = (f"{SAFETY:g} x the largest later difference from a relaxation on {cp.points} points "
+    how = (f"{safety:g} x the largest later difference from a relaxation on {cp.points} points "
            f"(attribute error_companion) plus the tolerance {cp.atol:g} ({source})")
-    for name, err in series_errors(t, main, other, cp.atol, series=series).items():
+    for name, err in series_errors(t, main, other, cp.atol, safety, series=series).items():
         _set_error(ds, name, err, how)
     return ds

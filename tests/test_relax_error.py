@@ -138,3 +138,31 @@ def test_bars_cover_the_error_against_a_finer_run():
             err = np.abs(ds[name].values - ref[name].values)
             bar = ds[f"{name}_error"].values
             assert np.all(bar >= err), (preset, name, (bar / err).min())
+
+
+def test_d3_bars_cover_the_start_rates_quadrature_error_and_the_ratio_propagates():
+    """d = 3, hot and cold species (spheres_3d from T = (3, 0.2)): at t = 0 the state is exact
+    and the cooling rates' error is the quadrature's alone, which the companion (same
+    quadrature, same start) does not see; the bar at t = 0 must hold the difference to the
+    standard quadrature's rates of the same start (quick is several % off there).  And the bar
+    of T_1/T_2 is at least the propagated bars of T_1 and T_2."""
+    from kinetic.relax_error import FINER, SAFETY_3D, safety_factor
+    from kinetic.relax_rate import KineticRate
+    from kinetic.relax_start import start_state
+    from kinetic.relax_state import _initial_y, _record
+    from kinetic.grid.presets import PRESETS as STEADY
+
+    s = load_scene("spheres_3d")
+    assert safety_factor(s) == SAFETY_3D and FINER["quick"] == "draft"
+    ds = relax(s, 0.2, output_times=np.linspace(0, 0.2, 3), preset="quick", initial=[3.0, 0.2])
+    assert int(ds.status) == 0, ds.attrs["message"]
+    p = PRESETS["quick"]
+    grids, _, _, y = _initial_y(s, start_state(s, [3.0, 0.2], p.tail_depth), p, False)
+    exact = _record(s, KineticRate(s, grids, STEADY["standard"].resolution, False), y, 0.0)
+    err0 = np.abs(ds.cooling_rate_t.values[0] - exact.cooling_rate)
+    assert err0.max() > 1e-2 * np.abs(exact.cooling_rate).max()       # a real error to hold
+    assert np.all(ds.cooling_rate_t_error.values[0] >= err0)
+    assert "quadrature" in ds.cooling_rate_t_error.attrs["comment"]
+    T, eT = ds.temperature_t.values, ds.temperature_t_error.values
+    prop = ds.temperature_ratio_t.values * (eT[:, 0] / T[:, 0] + eT[:, 1] / T[:, 1])
+    assert np.all(ds.temperature_ratio_t_error.values >= prop * (1 - 1e-12))
