@@ -17,7 +17,7 @@ import numpy as np
 
 from .. import diagnostics as dg
 from ..dataset import (STATUS_FAILED, STATUS_NOT_CONVERGED, STATUS_OK, add_reduced_speed_coords,
-                       new_dataset, set_status, set_var)
+                       deferred_vars, new_dataset, set_status, set_var)
 from .grid_budget import includes
 from .grid_pipeline import depth_in_grid_units
 
@@ -122,16 +122,17 @@ def to_dataset(pipe, sols, budget, theta, c_max, closure, preset_name, zeta, e_r
     fine = sols[-1]
     status, msg = status_of(pipe, sols, budget, c_max, e_res, f4_res, preset_name)
     ds = new_dataset(scene, "grid")
-    add_reduced_speed_coords(ds)
-    parts = _scalar_vars(ds, budget, p, e_res, f4_res)
-    _checks(ds, scene, fine, zeta, e_res, f4_res)
-    _distribution(ds, scene, fine)
-    set_var(ds, "c_max", "species", c_max, long_name="end of the radial grid in reduced speed "
-            "of the scale temperature", units="1")
-    set_var(ds, "iterations", (), pipe.calls, long_name="collision-operator evaluations",
-            units="1")
-    set_var(ds, "wall_time", (), wall)
-    set_status(ds, status, msg)
+    with deferred_vars(ds):   # one merge for all variables
+        add_reduced_speed_coords(ds)
+        parts = _scalar_vars(ds, budget, p, e_res, f4_res)
+        _checks(ds, scene, fine, zeta, e_res, f4_res)
+        _distribution(ds, scene, fine)
+        set_var(ds, "c_max", "species", c_max, long_name="end of the radial grid in reduced speed "
+                "of the scale temperature", units="1")
+        set_var(ds, "iterations", (), pipe.calls, long_name="collision-operator evaluations",
+                units="1")
+        set_var(ds, "wall_time", (), wall)
+        set_status(ds, status, msg)
     ds.attrs.update({
         "plan": json.dumps(pipe.plan),
         "preset": preset_name or "custom",

@@ -32,7 +32,15 @@ sample remain), so the tables pay off from the first evaluation
 operator (default ``CACHE_BYTES``, 256 MiB; e.g. 113 MiB for ``spheres_3d`` at N = 48 with the
 standard quadrature); pairs whose table does not fit the remaining budget keep the direct
 kernel. ``cache_bytes = 0`` switches the cache off.
+
+Table memory is recycled (:class:`TablePool`): an operator's tables live in buffers that the
+next operator of the process reuses once nothing refers to them any more.  Memory touched for
+the first time is expensive (page faults; on a virtual machine that hands freed pages back to
+its host, measured 0.33-0.54 s to fill a fresh 39-71 MiB table that takes 10-18 ms on reused
+memory), and a sweep or a pipeline builds a new operator for every grid.
 """
+import sys
+
 import numpy as np
 
 from ..kernels.collision import gain_geometry, gain_pair, gain_pair_cached
@@ -40,10 +48,52 @@ from ..kernels.stencil import interp_log, stencil_matrix
 from .quadrature import AngleRule, ImpactRule, PartnerRule
 from .resolution import Resolution, pair_kick
 
-__all__ = ["CollisionOperator", "Resolution", "pair_extra_points", "CACHE_BYTES"]
+__all__ = ["CollisionOperator", "Resolution", "pair_extra_points", "CACHE_BYTES", "TablePool",
+           "TABLE_POOL"]
 
 #: Default memory cap of one operator's gain geometry tables (bytes); see the module docstring.
 CACHE_BYTES = 256 * 2 ** 20
+
+
+class TablePool:
+    """Buffers (flat float64 arrays) for the gain geometry tables, reused between operators.
+
+    ``take(n)`` returns the smallest free buffer of at least ``n`` values, else a new one.  A buffer counts as free when nothing but the pool
+    refers to it (every table is a view, which refers to its buffer), so a table still held by
+    a live operator, or by anyone else, is never handed out again.  At most ``keep_bytes`` of
+    free buffers are kept (the largest are dropped first)."""
+
+    def __init__(self, keep_bytes: int):
+        self.keep_bytes = int(keep_bytes)
+        self.buffers: list = []
+
+    def _free(self) -> list:
+        # references to a free buffer: the list, the comprehension's variable, the argument
+        return [b for b in self.buffers if sys.getrefcount(b) <= 3]
+
+    def take(self, n: int) -> np.ndarray:
+        """A buffer of at least ``n`` float64 values (module docstring)."""
+        fits = [b for b in self._free() if b.size >= n]
+        if fits:
+            return min(fits, key=lambda b: b.size)
+        free = sorted(self._free(), key=lambda b: -b.size)
+        kept = sum(b.nbytes for b in free)
+        while free and kept + 8 * n > self.keep_bytes:
+            b = free.pop(0)
+            kept -= b.nbytes
+            self.buffers = [x for x in self.buffers if x is not b]
+        buf = np.empty(int(n))
+        self.buffers.append(buf)
+        return buf
+
+    @property
+    def held_bytes(self) -> int:
+        """Memory of every buffer the pool knows (free or in use)."""
+        return sum(b.nbytes for b in self.buffers)
+
+
+#: the process's pool of table memory (free buffers kept: up to one operator's cap)
+TABLE_POOL = TablePool(CACHE_BYTES)
 
 
 def _stencil_matrix(u: np.ndarray, h: float, speeds: np.ndarray) -> np.ndarray:
@@ -104,8 +154,11 @@ class _Pair:
         """The u-independent geometry of the gain's samples on grids ``gi``, ``gj``."""
         ni, nq = self.partner.w.shape
         nt, ns = self.angle.cos.size, self.impact.sx.size
-        B = np.empty((ni, nq, nt))
-        X = np.empty((ni, nq, nt, ns, 2))
+        nb, nx = ni * nq * nt, ni * nq * nt * ns * 2
+        buf = TABLE_POOL.take(nb + nx)
+        B = buf[:nb].reshape((ni, nq, nt))
+        X = buf[nb:nb + nx].reshape((ni, nq, nt, ns, 2))
+        del buf
         gain_geometry(gi.h, gj.h, gi.nodes, self.partner.w, self.partner.W,
                       self.angle.cos, self.angle.sin, self.angle.W,
                       self.impact.sx, self.impact.sy, self.impact.W,

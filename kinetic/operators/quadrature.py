@@ -10,6 +10,7 @@ rule); the spread over shifts is the quadrature's error estimate.
 Sources: Gauss-Legendre rules (numpy); angular integrals
 B_k from docs/physics.md#collision-integral.
 """
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -40,28 +41,37 @@ class PartnerRule:
         edges = np.arange(0.0, c_end + 1e-12, width) * scale
         if edges[-1] < c_end * scale:
             edges = np.append(edges, c_end * scale)
-        x, wg = np.polynomial.legendre.leggauss(per_panel)
+        x, wg = _gauss_legendre(per_panel)
 
         def rule(e):
-            lo, hi = e[:-1, None], e[1:, None]
-            w = (lo + 0.5 * (hi - lo) * (x[None, :] + 1.0)).ravel()
-            W = (0.5 * (hi - lo) * wg[None, :]).ravel() * sphere_area(dim) * w ** (dim - 1)
+            # e: panel edges, (n_edges,) or one row of edges per rule (rows, n_edges)
+            lo, hi = e[..., :-1, None], e[..., 1:, None]
+            shape = e.shape[:-1] + (-1,)
+            w = (lo + 0.5 * (hi - lo) * (x + 1.0)).reshape(shape)
+            W = (0.5 * (hi - lo) * wg).reshape(shape) * sphere_area(dim) * w ** (dim - 1)
             return w, W
 
         if split is None:
             w, W = rule(edges)
             return cls(w=w, W=W)
-        rows_w, rows_W = [], []
-        for v in np.asarray(split, float):
-            if edges[0] < v < edges[-1] and np.min(np.abs(edges - v)) > 1e-9 * scale:
-                e = np.sort(np.append(edges, v))
-            else:
-                k = len(edges) - 2
-                e = np.sort(np.append(edges, 0.5 * (edges[k] + edges[k + 1])))
-            w, W = rule(e)
-            rows_w.append(w)
-            rows_W.append(W)
-        return cls(w=np.array(rows_w), W=np.array(rows_W))
+        v = np.asarray(split, float)
+        inside = ((edges[0] < v) & (v < edges[-1])
+                  & (np.abs(edges[None, :] - v[:, None]).min(axis=1) > 1e-9 * scale))
+        k = len(edges) - 2
+        extra = np.where(inside, v, 0.5 * (edges[k] + edges[k + 1]))
+        rows = np.sort(np.concatenate([np.broadcast_to(edges, (v.size, edges.size)),
+                                       extra[:, None]], axis=1), axis=1)
+        w, W = rule(rows)
+        return cls(w=w, W=W)
+
+
+@functools.lru_cache(maxsize=None)
+def _gauss_legendre(n: int):
+    """Gauss-Legendre nodes and weights on [-1, 1] (read-only arrays, computed once per n)."""
+    x, w = np.polynomial.legendre.leggauss(n)
+    x.flags.writeable = False
+    w.flags.writeable = False
+    return x, w
 
 
 @dataclass(frozen=True)
