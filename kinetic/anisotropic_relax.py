@@ -68,7 +68,9 @@ class CartesianRelaxPreset:
     ``low_cap``: for the first ``low_cap`` shortest collision times (default: throughout) the
     grids cap the extrapolated ln f one e-fold above the lowest value on their boundary ring,
     then above the highest, as the steady solver's grids (:class:`RelaxGrid`; 0: the latter
-    throughout, the steady solver's discrete equation)."""
+    throughout, the steady solver's discrete equation). ``dense``: the states at the output
+    times from the method's dense output, the steps not landing on them
+    (kinetic.anisotropic_relax_loop; off: every output time is a step's end)."""
 
     points: int = 20
     resolution: CartesianResolution = CartesianResolution()
@@ -80,6 +82,7 @@ class CartesianRelaxPreset:
     min_step: float = 1e-8
     max_rejected: int = 20
     low_cap: float = float("inf")
+    dense: bool = False
 
     def __post_init__(self):
         from .anisotropic_relax_loop import METHODS

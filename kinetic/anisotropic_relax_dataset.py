@@ -86,6 +86,7 @@ def relax_dataset(scene, drv, rate, u, records, stats, status, message, p, prese
                                        "max_rejected": p.max_rejected,
                                        "low_cap": p.low_cap if np.isfinite(p.low_cap)
                                        else "throughout",
+                                       "dense_output": bool(p.dense),
                                        "resolution": asdict(p.resolution)}),
     })
     return ds

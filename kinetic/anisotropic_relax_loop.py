@@ -178,7 +178,7 @@ def integrate(scene, drv, grids, u0, t_end, out_times, p, preset_name, progress,
         t_cap = p.low_cap * tau if capped else 0.0
 
         def bound(t):                       # the next output time or the end of the low cap
-            b = pending[0] if pending else t_end
+            b = pending[0] if pending and not p.dense else t_end
             return min(b, t_cap) if t < t_cap else b
         solver.t_bound = bound(0.0)
         while True:
@@ -192,6 +192,8 @@ def integrate(scene, drv, grids, u0, t_end, out_times, p, preset_name, progress,
             t, raw = float(solver.t), solver.y
             f, u = _state(rate, raw, t)
             _projections(stats, rate, raw, f)
+            if p.dense and pending and pending[0] < t:
+                records += _dense_records(scene, rate, solver, guard, pending, t, stats)
             solver.y = f
             if capped and t >= t_cap:         # the steady solver's equation from here on
                 for g in capped:
@@ -226,6 +228,32 @@ def integrate(scene, drv, grids, u0, t_end, out_times, p, preset_name, progress,
         message = f"reached t = {t:.6g}"
     return relax_dataset(scene, drv, rate, u, records, stats, status, message, p, preset_name,
                          time.perf_counter() - t0)
+
+
+def _dense_records(scene, rate, solver, guard, pending, t, stats):
+    """Records at the output times inside the last step, t_old < t_out < t, from the method's
+    dense output (DOP853: 3 operator calls, RK45: none), each gauged as a step's end (mass exact,
+    momentum on its law). A node where the interpolant is not positive (a far-tail node) takes
+    ln f interpolated linearly between the step's ends instead (``dense_tail_nodes``)."""
+    guard.solver = None                 # the dense output's stages are no trial steps
+    try:
+        sol = solver.dense_output()
+    finally:
+        guard.solver = solver
+    y0, y1, t0 = solver.y_old, solver.y, solver.t_old
+    out = []
+    while pending and pending[0] < t:
+        tp = pending.pop(0)
+        fi = np.asarray(sol(tp), float)
+        bad = ~(np.isfinite(fi) & (fi > 0))
+        if np.any(bad):
+            w = (tp - t0) / (t - t0)
+            fi[bad] = np.exp((1 - w) * np.log(y0[bad]) + w * np.log(y1[bad]))
+            stats["dense_tail_nodes"] = stats.get("dense_tail_nodes", 0) + int(bad.sum())
+        _, ui = _state(rate, fi, tp)
+        out.append(record(scene, rate, ui, tp))
+        stats["dense_outputs"] = stats.get("dense_outputs", 0) + 1
+    return out
 
 
 def _projections(stats, rate, raw, f):

@@ -84,3 +84,29 @@ def test_collapsing_steps_fail_fast():
     assert "3 rejected trial steps in a row" in ds.attrs["message"], ds.attrs["message"]
     assert json.loads(ds.attrs["relax_stats"])["cpu_time"] < 20.0
 
+
+
+def test_dense_output_records_agree_with_landed_steps():
+    """``dense``: the states at the output times from the method's dense output (the steps do
+    not land on them), each gauged: the same times, mass exact, the momentum on its law, and
+    the observables within the integrator's tolerance of a run whose steps land on every output
+    time, with fewer steps where the output times are denser than the steps."""
+    sc = load_scene("paper_default")
+    times = np.linspace(0.0, 0.2, 21)
+    runs = {}
+    for dense in (False, True):
+        p = replace(ar.PRESETS["quick"], points=12, resolution=TINY, method="RK45", dense=dense)
+        runs[dense] = ar.relax(sc, 0.2, output_times=times, preset=p, initial=DRIFTING)
+    landed, ds = runs[False], runs[True]
+    assert int(ds["status"]) == 0, ds.attrs["message"]
+    assert np.array_equal(ds["t"].values, times)
+    assert np.max(np.abs(ds["mass_residual_t"].values)) < 1e-14
+    assert np.max(np.abs(ds["momentum_t"].values - ds["momentum_law_t"].values)) < 1e-15
+    assert np.all(ds["f2d_t"].values > 0)
+    d = np.abs(ds["temperature_axis_t"].values - landed["temperature_axis_t"].values)
+    assert np.max(d / landed["temperature_axis_t"].values) < 1e-4
+    assert np.max(np.abs(ds["a2_t"].values - landed["a2_t"].values)) < 1e-4
+    s_dense, s_landed = (json.loads(x.attrs["relax_stats"]) for x in (ds, landed))
+    assert s_dense["dense_outputs"] >= 1
+    assert s_dense["steps"] < s_landed["steps"], (s_dense, s_landed)
+    assert json.loads(ds.attrs["solver_settings"])["dense_output"] is True
