@@ -29,6 +29,12 @@ from . import JIT_OPTIONS, PARALLEL_OPTIONS
 from .stencil import interp_log, interp_log_derivative, stencil, stencil_matrix  # noqa: F401
 
 
+#: below this exponent math.exp returns exactly 0.0 (the smallest subnormal is exp(-744.44));
+#: such gain samples are skipped, with their Jacobian scatter (samples beyond the far tail,
+#: 20-28 % of them at alpha = 0.05)
+EXP_ZERO = -745.2
+
+
 @njit(**JIT_OPTIONS)
 def pad_log(u):
     """Nodal log f padded for the kernels: two mirrored ghost nodes at v < 0, one dummy at the end.
@@ -144,6 +150,8 @@ def _sample(upi, ni, modei, xi, upj, nj, modej, xj, weight, want_jac, dpi, dpj, 
     its Jacobian scattered into row ``a`` of ``dpi``, ``dpj`` when ``want_jac``."""
     li, bi, a0, a1, a2, a3 = _interp(upi, ni, modei, xi)
     lj, bj, b0, b1, b2, b3 = _interp(upj, nj, modej, xj)
+    if li + lj < EXP_ZERO:
+        return 0.0      # exp underflows to exactly 0: the sample adds nothing (bit-identical)
     val = weight * math.exp(li + lj)
     if want_jac:
         _scatter4(dpi, a, bi, val, a0, a1, a2, a3)
