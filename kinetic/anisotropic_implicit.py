@@ -46,10 +46,15 @@ Status (paper_default, the test quadrature): from a 2 % anisotropic, drifting pe
 the discrete steady state (N = 12) to t = 20 in 30 steps (2 rejected), 723 operator calls,
 12 s CPU; T_i,k to 1e-7 of the steady solve, mass to round-off, momentum on its law (largest
 defect removed by the projection 5.5e-5 of P = 0.019). From the Maxwellians at
-T_k = (0.2, 0.1), (0.4, 0.2) (N = 16) the first step does not converge for any h in
-[1e-4, 1]: after the local start the relative residual stays at 1e2-1e4 on 250-500 tail
-nodes (the edge nodes' gain grows with the edge through the operators' extrapolation beyond
-the grid, the feedback kinetic.anisotropic_relax_edge describes); not used by ``relax`` yet.
+T_k = (0.2, 0.1), (0.4, 0.2) (N = 16), on grids with their own cap, the first step does not
+converge for any h in [1e-4, 1]: after the local start the relative residual stays at
+1e2-1e4 on 250-500 tail nodes (the edge nodes' gain grows with the edge through the
+operators' extrapolation beyond the grid). On the grids of the relaxation (kinetic.anisotropic_relax.RelaxGrid, the
+extrapolation capped at the lowest boundary value) the first step converges: from that start
+at N = 16 (quick's quadrature) to t = 3 51 steps (7 rejected by Newton failures), 1289 operator
+calls, 66.9 s CPU, T_i,k within 1e-4 of DOP853's 218 calls, 11.8 s; from the anisotropic
+bath's (1.5, 0.5) default start at N = 32 with tol 1e-3 steps of 0.01-0.05 (t = 0.44 after 652
+calls, 157 s). Not used by ``relax``: it costs more operator calls than the explicit steps.
 """
 from __future__ import annotations
 

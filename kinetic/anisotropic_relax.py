@@ -103,7 +103,10 @@ PRESETS = {name: CartesianRelaxPreset(points=p.points[0], resolution=p.resolutio
 WORKING_PRESETS = ("quick",)
 """The presets ``kinetic relax`` runs on anisotropic scenes (kinetic.methods.relax_run):
 measured to integrate T_x = 1.6 T_i, T_y = 0.6 T_i on paper_default to t = 3 (module
-docstring; draft-direct and draft measured to t = 1 and 0.3 only)."""
+docstring; draft-direct and draft measured to t = 1 and 0.3 only). draft (32 points) runs the
+README start to t = 3 (281 calls, 56 s CPU with ``dense``), but not the anisotropic bath's
+(1.5, 0.5) default start, which needs 30 points to hold its start and end and whose steps
+shrink to 5e-4 at t = 0.94 (docs/numerics.md, Cartesian time relaxation)."""
 
 
 class RelaxGrid(CartesianGrid):

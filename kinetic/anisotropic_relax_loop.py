@@ -2,7 +2,10 @@
 adaptive Runge-Kutta method of scipy (``RK45``, Dormand-Prince 5(4), or ``DOP853``) on f,
 stepped by hand; after every step the gauge (mass per species exact, total momentum on its law
 where closed, kinetic.anisotropic_relax_rate), per-node tolerances refreshed, the steps landing
-on the output times, early stop at a steady state, Ctrl-C.
+on the output times (or, ``CartesianRelaxPreset.dense``, the states there from the method's
+dense output, gauged as a step's end: quick from T_k = (0.2, 0.1), (0.4, 0.2) to t = 3 at 101
+output times 13 steps, 215 operator calls, 10.8 s CPU against 102 steps, 1226 calls, 60.7 s
+landed, within 6.8e-7 relative in T_i,k), early stop at a steady state, Ctrl-C.
 
 Why explicit on f: in ln f the grid's far tail fills in a log-singular transient (d ln f/dt =
 G/f - nu with f ~ 1e-20 f_max: stiff, the implicit steps collapse); in f the same transient

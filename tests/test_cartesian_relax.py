@@ -256,3 +256,23 @@ def test_implicit_steps_relax_a_perturbed_steady_state():
     assert np.max(np.abs(recs[-1].mass_residual)) < 1e-14
     assert np.max(np.abs(recs[-1].momentum - rate.law(1.0))) < 1e-14 * abs(P0[0]) + 1e-16
     assert stats["momentum_projection"] < 1e-2 * abs(P0[0])
+
+
+@pytest.mark.slow
+def test_dense_output_cuts_the_steps_of_many_output_times():
+    """quick from T_k = (0.2, 0.1), (0.4, 0.2) to t = 3 at the 101 output times of ``kinetic
+    relax``: with ``dense`` the steps no longer land on every output time (measured 13 steps,
+    215 operator calls, 10.8 s CPU against 102 steps, 1226 calls, 60.7 s), the series within
+    6.8e-7 relative in T_i,k and 8.2e-7 in a2 of the landed run."""
+    sc = scene()
+    ini = Initial(axis_temperatures=((0.2, 0.1), (0.4, 0.2)))
+    times = np.linspace(0.0, 3.0, 101)
+    runs = {d: ar.relax(sc, 3.0, output_times=times, initial=ini,
+                        preset=replace(ar.PRESETS["quick"], dense=d)) for d in (False, True)}
+    for ds in runs.values():
+        assert int(ds["status"]) == 0, ds.attrs["message"]
+    a, b = (runs[d]["temperature_axis_t"].values for d in (False, True))
+    assert np.max(np.abs(a - b) / a) < 1e-5
+    assert np.max(np.abs(runs[False]["a2_t"].values - runs[True]["a2_t"].values)) < 1e-5
+    calls = [json.loads(runs[d].attrs["relax_stats"])["evals"] for d in (False, True)]
+    assert calls[1] < 0.3 * calls[0], calls
