@@ -8,7 +8,8 @@ drift (theta_k a scale temperature per axis, usually the expected T_i,k).
 Moments use the nodal values with the weight h_x h_y (the midpoint rule: spectrally accurate for
 a smooth f that has decayed to round-off at the grid's edge). The same weight defines the discrete
 number density that the operators conserve. ln f between nodes: the interpolant of
-``kernels.cartesian`` (tensor cubic Lagrange, quadratic extrapolation beyond the grid).
+``kernels.cartesian`` (tensor cubic Lagrange, quadratic extrapolation beyond the grid, bounded
+one e-fold above the nearest point of the grid).
 """
 from dataclasses import dataclass
 from functools import cached_property
@@ -75,9 +76,11 @@ class CartesianGrid:
 
     @staticmethod
     def cap(u: np.ndarray) -> float:
-        """Cap of the extrapolated ln f: one e-fold above the largest value on the boundary ring
-        (never reached by a decaying quadratic, so Maxwellians stay exact; it only stops a
-        non-decaying extrapolation from growing)."""
+        """Scalar cap of the extrapolated ln f: one e-fold above the largest value on the
+        boundary ring (never reached by a decaying quadratic, so Maxwellians stay exact). The
+        kernels also bound the extrapolation locally, one e-fold above the interpolant at the
+        nearest point of the grid (``kernels.cartesian.LOCAL_MARGIN``); this cap only matters
+        where a subclass lowers it (``anisotropic_relax.RelaxGrid``)."""
         return float(max(u[0].max(), u[-1].max(), u[:, 0].max(), u[:, -1].max())) + 1.0
 
     def log_f(self, u: np.ndarray, x, y) -> np.ndarray:

@@ -14,9 +14,11 @@ nodes ln f is the tensor product of cubic Lagrange interpolants (4 x 4 nodes); b
 along an axis the quadratic through the last three nodes of that axis (so any quadratic ln f,
 i.e. any drifting anisotropic Maxwellian, is reproduced exactly everywhere: the elastic
 Maxwellian is an exact fixed point of the discrete gain). Outside the grid the extrapolated
-value is capped at ``ucap`` (``CartesianGrid.cap``: one e-fold above the largest ln f on the
-grid's boundary ring), so a non-decaying
-tail can never blow up.
+value is at most ``LOCAL_MARGIN`` above the interpolant at the nearest point of the grid (the
+corner node beyond a corner, the cubic along the edge beyond an edge; a Maxwellian centred on
+the grid falls off from there, so it stays exact) and at most the scalar ``ucap``
+(``CartesianGrid.cap``, or the relaxation's low cap). The scalar cap alone let the tail beyond
+a corner rise ~22 e-folds above the corner (docs/numerics.md, issue 16).
 
 ``gain_loss_pair`` is longer than 80 lines because gain and loss share one compiled loop over
 the quadrature samples (the loss on exactly the samples of the gain), whose state stays in
@@ -33,6 +35,8 @@ from . import JIT_OPTIONS, PARALLEL_OPTIONS
 # reciprocals and functions; no assumption of finite values): 1.56x faster, results equal to
 # 6e-16 relative (measured at N = 16 on one core).
 FAST_OPTIONS = dict(PARALLEL_OPTIONS, fastmath={"contract", "reassoc", "arcp", "afn", "nsz"})
+
+LOCAL_MARGIN = 1.0   # e-folds of the extrapolation above its nearest grid point (docstring)
 
 
 @njit(inline="always", **JIT_OPTIONS)
@@ -70,9 +74,31 @@ def _interp2(u, x0, y0, ihx, ihy, ucap, x, y):
     r2 = u[bx + 2, by] * b0 + u[bx + 2, by + 1] * b1 + u[bx + 2, by + 2] * b2 + u[bx + 2, by + 3] * b3
     r3 = u[bx + 3, by] * b0 + u[bx + 3, by + 1] * b1 + u[bx + 3, by + 2] * b2 + u[bx + 3, by + 3] * b3
     val = a0 * r0 + a1 * r1 + a2 * r2 + a3 * r3
-    if (ox or oy) and val > ucap:
-        val = ucap
+    if ox or oy:
+        lim = _bound(u, bx, by, a0, a1, a2, a3, b0, b1, b2, b3, ox, oy, ucap)
+        if val > lim:
+            val = lim
     return val
+
+
+@njit(inline="always", **JIT_OPTIONS)
+def _boundary_value(u, bx, by, a0, a1, a2, a3, b0, b1, b2, b3, ox, oy):
+    """ln f at the grid point nearest to a point outside the grid (``_weights1`` stencils;
+    ``ox``/``oy``: beyond x/y): a corner node's value, or the cubic along the edge."""
+    ix = bx if bx == 0 else bx + 3
+    iy = by if by == 0 else by + 3
+    if ox and oy:
+        return u[ix, iy]
+    if ox:
+        return u[ix, by] * b0 + u[ix, by + 1] * b1 + u[ix, by + 2] * b2 + u[ix, by + 3] * b3
+    return u[bx, iy] * a0 + u[bx + 1, iy] * a1 + u[bx + 2, iy] * a2 + u[bx + 3, iy] * a3
+
+
+@njit(inline="always", **JIT_OPTIONS)
+def _bound(u, bx, by, a0, a1, a2, a3, b0, b1, b2, b3, ox, oy, ucap):
+    """Bound of the extrapolation: ``LOCAL_MARGIN`` above ``_boundary_value``, at most ucap."""
+    lim = _boundary_value(u, bx, by, a0, a1, a2, a3, b0, b1, b2, b3, ox, oy) + LOCAL_MARGIN
+    return lim if lim < ucap else ucap
 
 
 @njit(**JIT_OPTIONS)
@@ -253,15 +279,37 @@ def weak_moments_pair(xi, yi, Wfi, xj, yj, Wfj, kf, b3, a4, c4, out):
 
 
 @njit(inline="always", **JIT_OPTIONS)
+def _boundary_add(J, row, m, bx, by, a0, a1, a2, a3, b0, b1, b2, b3, ox, oy, scale):
+    """J[row, node] += scale * d(``_boundary_value``) / d u[node]."""
+    ix = bx if bx == 0 else bx + 3
+    iy = by if by == 0 else by + 3
+    if ox and oy:
+        J[row, ix * m + iy] += scale
+    elif ox:
+        bw = (b0, b1, b2, b3)
+        for q in range(4):
+            J[row, ix * m + by + q] += scale * bw[q]
+    else:
+        aw = (a0, a1, a2, a3)
+        for k in range(4):
+            J[row, (bx + k) * m + iy] += scale * aw[k]
+
+
+@njit(inline="always", **JIT_OPTIONS)
 def _stencil_add(J, row, u, x0, y0, ihx, ihy, ucap, x, y, scale):
     """J[row, node] += scale * d(interpolant at (x, y)) / d u[node] over the 4 x 4 stencil
-    (nodes flattened row-major); nothing where the extrapolated value is capped (constant)."""
+    (nodes flattened row-major); where the extrapolated value is bounded, the derivative of the
+    bound (the boundary value's under the local bound, nothing under the scalar cap)."""
     n = u.shape[0]
     m = u.shape[1]
     bx, a0, a1, a2, a3, ox = _weights1((x - x0) * ihx, n)
     by, b0, b1, b2, b3, oy = _weights1((y - y0) * ihy, m)
     if ox or oy:
-        if _interp2(u, x0, y0, ihx, ihy, ucap, x, y) >= ucap:
+        lim = _bound(u, bx, by, a0, a1, a2, a3, b0, b1, b2, b3, ox, oy, ucap)
+        if _interp2(u, x0, y0, ihx, ihy, ucap, x, y) >= lim:
+            if lim < ucap:       # the local bound: the derivative of the boundary value
+                _boundary_add(J, row, m, bx, by, a0, a1, a2, a3, b0, b1, b2, b3, ox, oy,
+                              scale)
             return
     aw = (a0, a1, a2, a3)
     bw = (b0, b1, b2, b3)

@@ -3,7 +3,7 @@
     NUMBA_NUM_THREADS=1 python tests/benchmarks/cartesian_operator_cost.py [--quick | --solve-only]
         [--draft-pipeline]
     NUMBA_NUM_THREADS=1 python tests/benchmarks/cartesian_operator_cost.py --preset [NAME]
-        [--bath]
+        [--bath [TX,TY]]
 
 Binary mixture ``paper_default`` (4 ordered pairs), Maxwellians at the closure temperatures.
 Prints per setting: nodes per species, gain samples per node and pair, CPU time per call
@@ -13,8 +13,10 @@ calls, Newton and GMRES iterations and CPU time per stage, the total, and T_i an
 the radial solver's fine preset (``--solve-only``: that part alone; the quick quadrature
 with the 32 x 32 quadrature defect, or with ``--draft-pipeline`` the draft quadrature at both
 levels). ``--preset``: ``anisotropic.solve`` with the preset NAME (``draft``, the default of
-``kinetic run``), on paper_default or with ``--bath`` on its bath [1.5, 0.5]: CPU time of the
-whole solve (dataset included), the stage table, T_i per axis and a2 with their error bars.
+``kinetic run``), on paper_default or with ``--bath`` on its bath [1.5, 0.5] (``--bath TX,TY``:
+the bath [TX, TY]): CPU time of the whole solve (dataset included), the stage table, the status,
+T_i per axis and a2 with their error bars, and their errors where a reference is stored
+(``BATH_REFERENCE``).
 """
 import sys
 import time
@@ -137,27 +139,35 @@ ACCURATE = CartesianResolution(4, 1.0, 5.0, 16, 5)
 paper_default (partner points per thermal speed and impact points dominate)."""
 
 
-BATH_REFERENCE = {"temperature": (0.1371537, 0.2851381),
-                  "temperature_axis": (0.1615621, 0.1127452, 0.3608583, 0.2094180),
-                  "a2": (0.0482345, 0.0667367)}
-"""Cartesian reference of the bath [1.5, 0.5] (``cartesian_bath_reference.py``: the accurate
-quadrature on 64^2 and 96^2 extrapolated, plus the refined quadrature's change on 64^2; grid
-part <= 6e-6 relative in T); the earlier one (96^2 plus the refined change) within 1e-5."""
+BATH_REFERENCES = {
+    (1.5, 0.5): {"temperature": (0.1371537, 0.2851381),
+                 "temperature_axis": (0.1615621, 0.1127452, 0.3608583, 0.2094180),
+                 "a2": (0.0482345, 0.0667367)},
+}
+"""Cartesian references of the baths (``cartesian_bath_reference.py``: the accurate quadrature
+on 64^2 and 96^2 extrapolated, plus the refined quadrature's change on 64^2). [1.5, 0.5]: grid
+part <= 6e-6 relative in T; the earlier one (96^2 plus the refined change) within 1e-5."""
+BATH_REFERENCE = BATH_REFERENCES[(1.5, 0.5)]
 
 
-def solve_preset(name="draft", bath=False):
-    """``anisotropic.solve(scene, name)``: CPU time, the stage table and the scalars, with their
-    errors against the reference (the bath: ``BATH_REFERENCE``; paper_default: the radial
-    solver's fine preset; T relative, a2 absolute) and error / bar."""
+def solve_preset(name="draft", bath=None):
+    """``anisotropic.solve(scene, name)`` on paper_default, or with the bath temperatures
+    ``bath`` (a pair; True: (1.5, 0.5)): CPU time, the stage table and the scalars, with their
+    errors against the reference (a bath: ``BATH_REFERENCES``, if stored; paper_default: the
+    radial solver's fine preset; T relative, a2 absolute) and error / bar."""
     import json
 
     sc = load_scene("paper_default")
+    if bath is True:
+        bath = (1.5, 0.5)
     if bath:
-        sc = sc.with_fields({"bath.temperature": [1.5, 0.5]})
+        bath = tuple(float(x) for x in bath)
+        sc = sc.with_fields({"bath.temperature": list(bath)})
     t0 = time.process_time()
     ds = an.solve(sc, name)
     total = time.process_time() - t0
-    print(f"preset {name}, {'bath [1.5, 0.5]' if bath else 'paper_default'}")
+    print(f"preset {name}, {f'bath {list(bath)}' if bath else 'paper_default'}: status "
+          f"{int(ds['status'])} ({ds.attrs.get('message', '')})")
     print("| stage | operator calls | CPU s |")
     print("|---|---|---|")
     for stage, calls, t in json.loads(ds.attrs["stages"]):
@@ -165,10 +175,12 @@ def solve_preset(name="draft", bath=False):
     print(f"total CPU time of anisotropic.solve: {total:.1f} s")
     fmt = {"float": "{:.3e}".format}
     for k in ("temperature_axis", "a2"):
-        print(f"{k} = {np.array2string(ds[k].values.ravel(), precision=8)} +- "
+        print(f"{k} = {np.array2string(ds[k].values.ravel(), precision=10)} +- "
               f"{np.array2string(ds[k + '_error'].values.ravel(), formatter=fmt)}")
     if bath:
-        ref = {k: np.array(v) for k, v in BATH_REFERENCE.items()}
+        if bath not in BATH_REFERENCES:
+            return
+        ref = {k: np.array(v) for k, v in BATH_REFERENCES[bath].items()}
     else:
         from kinetic.methods.grid import solve as radial_solve
         r = radial_solve(sc, "fine")
@@ -194,7 +206,12 @@ if __name__ == "__main__":
         i = sys.argv.index("--preset")
         arg = sys.argv[i + 1] if len(sys.argv) > i + 1 and not sys.argv[i + 1].startswith("--") \
             else "draft"
-        solve_preset(arg, "--bath" in sys.argv)
+        bath = None
+        if "--bath" in sys.argv:
+            j = sys.argv.index("--bath")
+            bath = (tuple(float(x) for x in sys.argv[j + 1].split(","))
+                    if len(sys.argv) > j + 1 and not sys.argv[j + 1].startswith("--") else True)
+        solve_preset(arg, bath)
     elif "--solve-only" in sys.argv:
         solve_64(load_scene("paper_default"),
                  "draft" if "--draft-pipeline" in sys.argv else "defect")
