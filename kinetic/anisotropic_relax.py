@@ -95,10 +95,13 @@ class CartesianRelaxPreset:
 
 
 PRESETS = {name: CartesianRelaxPreset(points=p.points[0], resolution=p.resolution,
-                                      c_max=p.c_max, rtol=rtol, atol=0.01 * rtol)
+                                      c_max=p.c_max, rtol=rtol, atol=0.01 * rtol, dense=True)
            for (name, p), rtol in zip(STEADY_PRESETS.items(), (1e-5, 1e-6, 1e-7))}
 """The coarser grid and the quadrature of the steady Cartesian preset of the same name
-(kinetic.anisotropic.PRESETS), and the integrator's tolerances."""
+(kinetic.anisotropic.PRESETS), and the integrator's tolerances; the states at the output
+times from the method's dense output (quick, README start to t = 3 at 101 output times: 215
+operator calls and 10.8 s CPU against 1226 calls and 60.7 s with steps landing on every output
+time; T_i,k and a2 within 8.2e-7 relative of that, docs/numerics.md)."""
 
 WORKING_PRESETS = ("quick",)
 """The presets ``kinetic relax`` runs on anisotropic scenes (kinetic.methods.relax_run):
