@@ -22,7 +22,10 @@ axis), +6.4e-5, +7.3e-5 (a2, relative); reference T_i = 0.1371537, 0.2851381, T 
 0.1615621, 0.1127452, 0.3608583, 0.2094180, a2 0.0482345, 0.0667367. Bath [1.4, 0.6]
 (``--bath 1.4,0.6``): grid part <= 5e-6 in T, 4e-5 in a2, refined change -1.9e-5 to -4.0e-5 in
 T; reference T_i = 0.1374034, 0.2858353, T per axis 0.1568923, 0.1179144, 0.3463025, 0.2253681,
-a2 0.0390989, 0.0514566.
+a2 0.0390989, 0.0514566 (the same with the local bound on the extrapolation, to 7 digits). Bath
+[1.3, 0.7] (with the local bound; 156 s CPU): grid part <= 5.2e-6 in T_i,k, 4.8e-5 in a2,
+refined change -1.4e-5 to -3.0e-5 in T_i,k; reference T_i = 0.1375945, 0.2863684, T per axis
+0.1521897, 0.1229993, 0.3316563, 0.2410805, a2 0.0320982, 0.0397645.
 """
 import sys
 import time

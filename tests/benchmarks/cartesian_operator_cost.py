@@ -143,10 +143,18 @@ BATH_REFERENCES = {
     (1.5, 0.5): {"temperature": (0.1371537, 0.2851381),
                  "temperature_axis": (0.1615621, 0.1127452, 0.3608583, 0.2094180),
                  "a2": (0.0482345, 0.0667367)},
+    (1.4, 0.6): {"temperature": (0.1374034, 0.2858353),
+                 "temperature_axis": (0.1568923, 0.1179144, 0.3463025, 0.2253681),
+                 "a2": (0.0390989, 0.0514566)},
+    (1.3, 0.7): {"temperature": (0.1375945, 0.2863684),
+                 "temperature_axis": (0.1521897, 0.1229993, 0.3316563, 0.2410805),
+                 "a2": (0.0320982, 0.0397645)},
 }
 """Cartesian references of the baths (``cartesian_bath_reference.py``: the accurate quadrature
 on 64^2 and 96^2 extrapolated, plus the refined quadrature's change on 64^2). [1.5, 0.5]: grid
-part <= 6e-6 relative in T; the earlier one (96^2 plus the refined change) within 1e-5."""
+part <= 6e-6 relative in T; the earlier one (96^2 plus the refined change) within 1e-5.
+[1.4, 0.6] the same with and without the local bound on the extrapolation (to 7 digits);
+[1.3, 0.7]: grid part <= 5.2e-6 in T_i,k, refined change -1.4e-5 to -3.0e-5."""
 BATH_REFERENCE = BATH_REFERENCES[(1.5, 0.5)]
 
 
