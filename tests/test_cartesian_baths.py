@@ -107,7 +107,7 @@ def test_gain_jacobian_includes_the_bound():
 def test_sizing_solve_of_the_bath_13_07_converges():
     """The draft preset's sizing solve (16^2, c_max 5, the quick quadrature) of the bath
     [1.3, 0.7] from the Maxwellian start: 22 calls with the local bound; with the scalar cap
-    alone it stalled (max residual 2.5 after 20 pseudo-transient steps)."""
+    alone it stalled (max residual 2.8 after 21 pseudo-transient steps, 26 Newton steps)."""
     sc = load_scene("paper_default").with_fields({"bath.temperature": [1.3, 0.7]})
     drv = an.driving(sc)
     p = an.PRESETS["draft"]
@@ -130,7 +130,7 @@ refined quadrature's change on 64^2, -1.4e-5 to -3.0e-5 in T_i,k; 156 s CPU)."""
 @pytest.mark.slow
 def test_draft_bath_13_07_against_its_reference():
     """``kinetic run paper_default --set 'bath.temperature=[1.3,0.7]'`` (the draft preset):
-    converged (before the local bound: status 1 after 218 s), T_i,k within 1e-4 relative of
+    converged (before the local bound: status 1 after 283 s CPU), T_i,k within 1e-4 relative of
     the reference and within their bars (measured 5e-7 to 4.7e-5 against bars of 1.4e-3),
     a2 within its bar; about 10 s CPU."""
     sc = load_scene("paper_default").with_fields({"bath.temperature": [1.3, 0.7]})
