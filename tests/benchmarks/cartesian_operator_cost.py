@@ -149,12 +149,16 @@ BATH_REFERENCES = {
     (1.3, 0.7): {"temperature": (0.1375945, 0.2863684),
                  "temperature_axis": (0.1521897, 0.1229993, 0.3316563, 0.2410805),
                  "a2": (0.0320982, 0.0397645)},
+    (1.2, 0.8): {"temperature": (0.1377295, 0.2867451),
+                 "temperature_axis": (0.1474496, 0.1280095, 0.3169077, 0.2565825),
+                 "a2": (0.0271513, 0.0315117)},
 }
 """Cartesian references of the baths (``cartesian_bath_reference.py``: the accurate quadrature
 on 64^2 and 96^2 extrapolated, plus the refined quadrature's change on 64^2). [1.5, 0.5]: grid
 part <= 6e-6 relative in T; the earlier one (96^2 plus the refined change) within 1e-5.
 [1.4, 0.6] the same with and without the local bound on the extrapolation (to 7 digits);
-[1.3, 0.7]: grid part <= 5.2e-6 in T_i,k, refined change -1.4e-5 to -3.0e-5."""
+[1.3, 0.7]: grid part <= 5.2e-6 in T_i,k, refined change -1.4e-5 to -3.0e-5; [1.2, 0.8]: grid
+part <= 5.3e-6, refined change -1.1e-5 to -2.9e-5 (both with the local bound, 156-167 s CPU)."""
 BATH_REFERENCE = BATH_REFERENCES[(1.5, 0.5)]
 
 
