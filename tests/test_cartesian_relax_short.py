@@ -56,22 +56,29 @@ def test_drifting_start_momentum_on_its_law():
     assert stats["steps"] > 0 and stats["evals"] >= 6 * stats["steps"]
 
 
+#: an anisotropic start (T_x = 1.6 T_i, T_y = 0.6 T_i of the closure's T_i, rounded) whose
+#: steps collapse at t = 0 on 14^2 grids with their own extrapolation cap
+COLLAPSING = Initial(axis_temperatures=((0.22, 0.08), (0.46, 0.17)))
+
+
 def test_collapsing_steps_fail_fast():
-    """The drifting start on grids with their own extrapolation cap, whose steps collapse
-    (before the fail-fast checks: 75 steps, 712
-    operator calls, 11 s CPU, scipy's 'step size too small' at trial steps of 5e-22) stops at
-    the first trial step below 1e-8 collision times: status 2, the message naming t, the step
-    and the reason; measured 5 steps, 68 calls, 1.6 s CPU."""
+    """A start whose steps collapse on grids with their own extrapolation cap (low_cap = 0):
+    the run stops at the first trial step below 1e-8 collision times, status 2, the message
+    naming t, the step and the reason. Before the fail-fast checks a collapsing run took 75
+    steps, 712 operator calls and 11 s CPU to scipy's 'step size too small' at trial steps of
+    5e-22 (the drifting start, which since the local bound on the extrapolation beyond the
+    grid, kernels.cartesian, no longer collapses: it reaches t = 0.2 in 7 steps); this one
+    stops after ~20 calls, 0.6 s CPU."""
     sc = load_scene("paper_default")
-    p = replace(ar.PRESETS["quick"], points=12, resolution=TINY, method="RK45", low_cap=0.0)
-    st = ar.start_of(sc, DRIFTING)
+    p = replace(ar.PRESETS["quick"], points=14, resolution=TINY, method="RK45", low_cap=0.0)
+    st = ar.start_of(sc, COLLAPSING)
     grids = ar.relax_grids(sc, driving(sc), st, p)
     CartesianRate(sc, driving(sc), grids, TINY)(0.0, np.exp(ar.initial_y(grids, st)))  # compiled
-    ds = ar.relax(sc, TIMES[-1], output_times=TIMES, preset=p, initial=DRIFTING)
+    ds = ar.relax(sc, TIMES[-1], output_times=TIMES, preset=p, initial=COLLAPSING)
     assert int(ds["status"]) == STATUS_FAILED
     msg = ds.attrs["message"]
     assert "steps collapsed: trial step" in msg and "of the shortest collision time" in msg, msg
-    assert "failed at t = 2." in msg and "e-07" in msg, msg
+    assert "failed at t = 0" in msg, msg
     stats = json.loads(ds.attrs["relax_stats"])
     assert 0.1 < stats["collision_time"] < 1.0
     assert stats["evals"] < 200, stats
@@ -79,11 +86,10 @@ def test_collapsing_steps_fail_fast():
     assert ds["t"].values[-1] < 1e-6                  # the last state recorded
     # the rejected-in-a-row limit alone also stops it
     q = replace(p, min_step=1e-30, max_rejected=3)
-    ds = ar.relax(sc, TIMES[-1], output_times=TIMES, preset=q, initial=DRIFTING)
+    ds = ar.relax(sc, TIMES[-1], output_times=TIMES, preset=q, initial=COLLAPSING)
     assert int(ds["status"]) == STATUS_FAILED
     assert "3 rejected trial steps in a row" in ds.attrs["message"], ds.attrs["message"]
     assert json.loads(ds.attrs["relax_stats"])["cpu_time"] < 20.0
-
 
 
 def test_dense_output_records_agree_with_landed_steps():

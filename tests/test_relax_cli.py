@@ -102,16 +102,16 @@ def test_relax_anisotropic_preset_that_fails_is_refused_before_work(tmp_path, ca
 
 
 def test_relax_anisotropic_failed_run_exits_1(tmp_path, capsys, monkeypatch):
-    """A drifting start whose steps collapse on the tiny grid: status 2, exit 1, the file
-    written with its message."""
+    """A start whose steps collapse on the tiny grid with its own extrapolation cap: status 2,
+    exit 1, the file written with its message."""
     _tiny_quick(monkeypatch)
     from dataclasses import replace
 
     from kinetic import anisotropic_relax as ar
     monkeypatch.setitem(ar.PRESETS, "quick", replace(ar.PRESETS["quick"], low_cap=0.0,
-                                                      method="RK45"))
+                                                      method="RK45", points=14))
     out = tmp_path / "f.nc"
-    args = ANISO + ["--set", "initial.drift=[[0.1,-0.05],[0.0,0.02]]", "-o", str(out)]
+    args = ANISO[:-1] + ["initial.axis_temperatures=[[0.22,0.08],[0.46,0.17]]", "-o", str(out)]
     assert cli.main(args) == 1
     ds = open_dataset(out)
     assert int(ds["status"]) == 2
