@@ -40,6 +40,7 @@ its host, measured 0.33-0.54 s to fill a fresh 39-71 MiB table that takes 10-18 
 memory), and a sweep or a pipeline builds a new operator for every grid.
 """
 import sys
+import threading
 
 import numpy as np
 
@@ -66,13 +67,20 @@ class TablePool:
     def __init__(self, keep_bytes: int):
         self.keep_bytes = int(keep_bytes)
         self.buffers: list = []
+        # one taker at a time: threads of one process (a threaded sweep) share the pool, and a
+        # buffer is marked in use only by the reference its taker holds once take() returns
+        self._lock = threading.Lock()
 
     def _free(self) -> list:
         # references to a free buffer: the list, the comprehension's variable, the argument
         return [b for b in self.buffers if sys.getrefcount(b) <= 3]
 
     def take(self, n: int) -> np.ndarray:
-        """A buffer of at least ``n`` float64 values (module docstring)."""
+        """A buffer of at least ``n`` float64 values (module docstring); thread-safe."""
+        with self._lock:
+            return self._take(int(n))
+
+    def _take(self, n: int) -> np.ndarray:
         fits = [b for b in self._free() if b.size >= n]
         if fits:
             return min(fits, key=lambda b: b.size)
