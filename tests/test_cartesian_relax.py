@@ -74,7 +74,9 @@ def test_steady_start_stays_there():
     sol = an.solve_on(sc, drv, th, dr, 12, 6.5, TINY, an.maxwellian_start(sc, th, dr), 1e-10)
     assert sol.result.converged
     y0 = np.concatenate([u.ravel() for u in sol.u])
-    p = replace(ar.PRESETS["quick"], points=12, resolution=TINY)
+    # the integrator's own steps (dense=False): the dense output interpolates between steps of
+    # up to ~1 collision time at the tolerance rtol = 1e-5 (2.6e-7 off here)
+    p = replace(ar.PRESETS["quick"], points=12, resolution=TINY, dense=False)
     ds = integrate(sc, drv, sol.grids, y0, 5.0, np.linspace(0.0, 5.0, 5), p, "quick", None,
                    None, 0.0)
     assert int(ds["status"]) == 0, ds.attrs["message"]
